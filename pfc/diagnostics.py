@@ -1,0 +1,71 @@
+"""One diagnostic type for every file pfc reads: specs, worlds, hardware profiles.
+
+A diagnostic renders like a compiler's: `file:line:col: error: message`, the
+source line, a caret under the column (a tilde run under the rest of the span),
+and a hint where one helps.
+"""
+
+from __future__ import annotations
+
+import difflib
+from dataclasses import dataclass
+from typing import Iterable
+
+from .model import Span
+
+ERROR = "error"
+WARNING = "warning"
+
+
+@dataclass(frozen=True)
+class Diagnostic:
+    severity: str
+    message: str
+    span: Span | None
+    hint: str | None = None
+
+    @property
+    def is_error(self) -> bool:
+        return self.severity == ERROR
+
+    def sort_key(self):
+        s = self.span
+        return (s.path, s.line, s.column) if s else ("", 0, 0)
+
+    def render(self, source: str | None = None) -> str:
+        if self.span is None:
+            head = f"pfc: {self.severity}: {self.message}"
+            return head + (f"\n  hint: {self.hint}" if self.hint else "")
+        s = self.span
+        out = [f"{s.path}:{s.line}:{s.column}: {self.severity}: {self.message}"]
+        lines = source.splitlines() if source is not None else []
+        if 1 <= s.line <= len(lines):
+            text = lines[s.line - 1].replace("\t", " ")
+            if len(text) > 200:      # a huge line: show the part around the column
+                start = max(0, s.column - 80)
+                text, col = text[start:start + 160], s.column - start
+            else:
+                col = s.column
+            width = (s.end_column - s.column) if s.end_line == s.line else 1
+            width = max(1, min(width, len(text) - col + 2))
+            out.append(f"  {text}")
+            out.append("  " + " " * (col - 1) + "^" + "~" * (width - 1))
+        if self.hint:
+            out.append(f"  hint: {self.hint}")
+        return "\n".join(out)
+
+
+def did_you_mean(name: str, candidates: Iterable[str]) -> str | None:
+    """A hint naming the closest candidate, if one is close enough to be a typo."""
+    pool = sorted(set(candidates))
+    close = difflib.get_close_matches(name, pool, n=1, cutoff=0.6)
+    if not close:
+        lowered = {c.lower(): c for c in pool}
+        if name.lower() in lowered:
+            close = [lowered[name.lower()]]
+    return f"did you mean `{close[0]}`?" if close else None
+
+
+def render_all(diagnostics: Iterable[Diagnostic], sources: dict[str, str]) -> str:
+    ordered = sorted(diagnostics, key=Diagnostic.sort_key)
+    return "\n".join(d.render(sources.get(d.span.path) if d.span else None) for d in ordered)

@@ -1,0 +1,545 @@
+"""Text → syntax tree → `SpecFile`, with syntax errors as diagnostics.
+
+The grammar is `pf.lark` beside this file, parsed LALR with positions. Syntax
+errors are described in words ("expected a direction name or `}`"), never with
+lark's terminal names. After an error the parser resynchronises at the next line
+that starts a top-level declaration, so one run reports several errors.
+No semantic judgement happens here: that is `pfc.check`'s job.
+"""
+
+from __future__ import annotations
+
+import functools
+import re
+from importlib import resources
+
+from lark import Lark, Token, Transformer, Tree, v_args
+from lark.exceptions import UnexpectedCharacters, UnexpectedInput, UnexpectedToken, VisitError
+
+from .. import model as m
+from ..diagnostics import ERROR, Diagnostic
+
+TOP_LEVEL = ("import", "const", "robot", "sensor", "group", "module", "mode",
+             "arbiter", "subsumption", "table", "mission", "assert")
+MAX_SYNTAX_ERRORS = 20
+
+
+_COMMENTS: list[Token] = []   # filled by the lexer during one parse, for `pfc fmt`
+
+
+@functools.lru_cache(maxsize=1)
+def grammar() -> Lark:
+    text = resources.files("pfc.lang").joinpath("pf.lark").read_text(encoding="utf-8")
+    return Lark(text, parser="lalr", propagate_positions=True, maybe_placeholders=False,
+                lexer_callbacks={"COMMENT": _COMMENTS.append})
+
+
+def parse_text(text: str, path: str) -> tuple[m.SpecFile | None, list[Diagnostic], list[tuple[int, int, str]]]:
+    """Parse one file: its declarations, its syntax errors, and its comments."""
+    text = _normalise(text)
+    diagnostics: list[Diagnostic] = []
+    work = text
+    tree = None
+    while True:
+        _COMMENTS.clear()
+        try:
+            tree = grammar().parse(work)
+            comments = [(t.line, t.column, str(t)) for t in _COMMENTS]
+            break
+        except UnexpectedInput as e:
+            diagnostics.append(_syntax_diagnostic(e, work, path))
+            resume = _resync_offset(work, e)
+            if resume is None or len(diagnostics) >= MAX_SYNTAX_ERRORS:
+                break
+            work = _blank(work, resume)
+    if diagnostics:
+        return None, diagnostics, []
+    try:
+        items = _Build(path).transform(tree)
+    except VisitError as e:       # a bug in _Build, never the user's input: say so plainly
+        raise RuntimeError(f"internal error building the model of {path}: {e.orig_exc!r}") from e
+    return m.SpecFile(path=path, items=tuple(items)), [], comments
+
+
+def _normalise(text: str) -> str:
+    """Accept a BOM and CRLF line ends; keep every column where the user sees it."""
+    if text.startswith("\ufeff"):
+        text = text[1:]
+    return text.replace("\r\n", "\n").replace("\r", "\n")
+
+
+def _blank(text: str, upto: int) -> str:
+    """Replace text[:upto] with spaces, keeping newlines so later positions stay true."""
+    head = re.sub(r"[^\n]", " ", text[:upto])
+    return head + text[upto:]
+
+
+def _resync_offset(text: str, e: UnexpectedInput) -> int | None:
+    """Offset of the next line after the error that starts a top-level declaration."""
+    line = getattr(e, "line", None)
+    if not isinstance(line, int) or line < 1:
+        return None
+    pattern = re.compile(r"^[ \t]*(%s)\b" % "|".join(TOP_LEVEL), re.M)
+    start = 0
+    for _ in range(line):          # the offset where the line after the error begins
+        nl = text.find("\n", start)
+        if nl < 0:
+            return None
+        start = nl + 1
+    match = pattern.search(text, start)
+    return match.start() if match else None
+
+
+# ---------------------------------------------------------------- syntax errors in words
+
+_WORDS = {"NAME": "a name", "INT": "a number", "STRING": "a quoted file name", "$END": "the end of the file"}
+
+# What a name means inside each kind of block, for "expected a direction name".
+_NAME_ROLE = {
+    "directions": "a direction name", "levels": "a level name", "stride_diff": "a stride class name",
+    "table": "a direction name", "state": "a direction name", "always": "a direction name",
+    "module": "a direction name or `state`", "subsumption": "a module name", "command": "an effect",
+}
+_NAME_AFTER = {"->": "a state or mode name", "on": "a name", "uses": "a sensor name",
+               "import": "a quoted file name", "at": "a number", "guards": "a direction name",
+               "fixed": "a direction name", "shift": "a stride class name",
+               "mode": "a mode name", "module": "a module name", "sensor": "a sensor name",
+               "state": "a state name", "robot": "a robot name", "command": "a command name",
+               "group": "a group name", "const": "a constant name", "emit": "an event name"}
+
+
+def _describe(term: str, parser: Lark, role: str | None) -> str:
+    if term == "NAME" and role:
+        return role
+    if term in _WORDS:
+        return _WORDS[term]
+    try:
+        pattern = parser.get_terminal(term).pattern
+    except KeyError:
+        return term.lower()
+    if pattern.type == "str":
+        return f"`{pattern.value}`"
+    return term.lower()
+
+
+def _context(e: UnexpectedToken) -> tuple[str | None, str | None]:
+    """The keyword of the innermost open block and the token before the error."""
+    try:
+        stack = e.interactive_parser.parser_state.value_stack
+    except AttributeError:
+        return None, None
+    flat: list[Token] = []
+    for v in stack:
+        if isinstance(v, Token):
+            flat.append(v)
+        elif isinstance(v, Tree):
+            flat.extend(t for t in v.scan_values(lambda x: isinstance(x, Token)))
+    previous = str(flat[-1]) if flat else None
+    depth = 0
+    for i in range(len(flat) - 1, -1, -1):
+        tok = str(flat[i])
+        if tok == "}":
+            depth += 1
+        elif tok == "{":
+            if depth == 0:
+                for j in range(i - 1, -1, -1):
+                    if str(flat[j]) in _NAME_ROLE or str(flat[j]) in ("robot", "sensor", "mode"):
+                        return str(flat[j]), previous
+                return None, previous
+            depth -= 1
+    return None, previous
+
+
+def _syntax_diagnostic(e: UnexpectedInput, text: str, path: str) -> Diagnostic:
+    parser = grammar()
+    if isinstance(e, UnexpectedCharacters):
+        ch = text[e.pos_in_stream] if e.pos_in_stream < len(text) else ""
+        shown = ch if ch.isprintable() and not ch.isspace() else repr(ch)
+        hint = None
+        if ch == "'":
+            hint = "file names are written in double quotes"
+        elif ch == "/":
+            hint = "comments start with `#`"
+        elif not ch.isascii():
+            hint = "names are ASCII letters, digits and `_`"
+        return Diagnostic(ERROR, f"unexpected character `{shown}`",
+                          m.Span(path, e.line, e.column, e.line, e.column + 1), hint)
+    assert isinstance(e, UnexpectedToken)
+    tok = e.token
+    block, previous = _context(e)
+    role = _NAME_AFTER.get(previous or "") or _NAME_ROLE.get(block or "")
+    expected = sorted({_describe(t, parser, role) for t in e.expected})
+    if len(expected) > 6:
+        expected = expected[:6] + ["..."]
+    words = " or ".join(expected) if len(expected) <= 2 else ", ".join(expected[:-1]) + " or " + expected[-1]
+    if tok.type == "$END":
+        line, col = _end_position(text)
+        hint = None
+        opened = text.count("{") - text.count("}")
+        if opened > 0:
+            hint = f"{opened} `{{` still open: is a `}}` missing?"
+        return Diagnostic(ERROR, f"unexpected end of file: expected {words}",
+                          m.Span(path, line, col, line, col + 1), hint)
+    shown = str(tok)
+    end = (tok.end_column or tok.column + len(shown)) if tok.end_line == tok.line else tok.column + 1
+    hint = None
+    if tok.type == "NAME" and shown in TOP_LEVEL:
+        hint = "is a `}` missing before it?"
+    elif shown in ("initial", "final") and block:
+        hint = "`initial` and `final` go after the state's name: `state Name initial {`"
+    return Diagnostic(ERROR, f"unexpected `{shown[:40]}`: expected {words}",
+                      m.Span(path, tok.line, tok.column, tok.line, end), hint)
+
+
+def _end_position(text: str) -> tuple[int, int]:
+    stripped = text.rstrip()
+    line = stripped.count("\n") + 1
+    col = len(stripped) - (stripped.rfind("\n") + 1) + 1
+    return line, col
+
+
+# ---------------------------------------------------------------- syntax tree → model
+
+def _tok_span(path: str, t: Token) -> m.Span:
+    return m.Span(path, t.line, t.column, t.end_line or t.line, t.end_column or t.column + len(t))
+
+
+@v_args(meta=True)
+class _Build(Transformer):
+    def __init__(self, path: str):
+        super().__init__()
+        self.path = path
+
+    def _span(self, meta) -> m.Span | None:
+        if getattr(meta, "empty", True):
+            return None
+        return m.Span(self.path, meta.line, meta.column, meta.end_line, meta.end_column)
+
+    def _name(self, t: Token) -> str:
+        return str(t)
+
+    # numbers and names
+    def num(self, meta, c):
+        t = c[0]
+        if t.type == "INT":
+            return int(t)
+        return m.ConstRef(str(t), _tok_span(self.path, t))
+
+    def start(self, meta, c):
+        return c
+
+    def import_(self, meta, c):
+        return m.Import(str(c[0])[1:-1], self._span(meta))
+
+    def const(self, meta, c):
+        return m.Const(str(c[0]), int(c[1]), self._span(meta))
+
+    # robot frame
+    def robot(self, meta, c):
+        parts = {k: v for k, v, _ in c[1:] if k != "command"}
+        lines = tuple((k, line) for k, _, line in c[1:] if k != "command")
+        return m.Robot(
+            name=str(c[0]),
+            directions=parts.get("directions", ()),
+            potential=parts.get("potential"),
+            stride=parts.get("stride", (None, None))[0] if "stride" in parts else None,
+            stride_start=parts["stride"][1] if "stride" in parts else None,
+            period=parts.get("period"),
+            stride_classes=parts.get("stride_diff", ()),
+            commands=tuple(v for k, v, _ in c[1:] if k == "command"),
+            span=self._span(meta),
+            lines=lines,
+        )
+
+    def directions(self, meta, c):
+        return ("directions", tuple(c), meta.line)
+
+    def direction(self, meta, c):
+        return m.Direction(str(c[0]), c[1], self._span(meta))
+
+    def potential(self, meta, c):
+        return ("potential", (c[0], c[1]), meta.line)
+
+    def stride(self, meta, c):
+        return ("stride", ((c[0], c[1]), (c[2], c[3])), meta.line)
+
+    def period(self, meta, c):
+        return ("period", (c[0], str(c[1])), meta.line)
+
+    def stride_diff(self, meta, c):
+        return ("stride_diff", tuple(c), meta.line)
+
+    def stride_class(self, meta, c):
+        return m.StrideClass(str(c[0]), c[1], self._span(meta))
+
+    def point(self, meta, c):
+        return m.Interval(c[0], c[0])
+
+    def closed(self, meta, c):
+        return m.Interval(c[0], c[1])
+
+    def from_(self, meta, c):
+        return m.Interval(c[0], None)
+
+    def upto(self, meta, c):
+        return m.Interval(None, c[0])
+
+    def command(self, meta, c):
+        gait = next((x for x in c[1:] if isinstance(x, m.Gait)), None)
+        effects = tuple(x for x in c[1:] if isinstance(x, m.StrideEffect))
+        return ("command", m.Command(str(c[0]), gait, effects, self._span(meta)), meta.line)
+
+    def crawl(self, meta, c):
+        return m.Gait("crawl", c[0], None, self._span(meta))
+
+    def rotate(self, meta, c):
+        return m.Gait("rotate", c[0], c[1], self._span(meta))
+
+    def halt(self, meta, c):
+        return m.Gait("stop", None, None, self._span(meta))
+
+    def way(self, meta, c):
+        return str(c[0])
+
+    side = way
+    sensor_kind = way
+    state_flag = way
+    quant = way
+    cmp = way
+    arbiter_kind = way
+
+    def stride_delta(self, meta, c):
+        return m.StrideEffect(c[0], "+", c[1], self._span(meta))
+
+    def stride_set(self, meta, c):
+        return m.StrideEffect(c[0], "=", c[1], self._span(meta))
+
+    # sensors
+    def sensor(self, meta, c):
+        name, kind, rest = str(c[0]), c[1], c[2:]
+        count = unit = None
+        body: dict = {}
+        lines: tuple = ()
+        for x in rest:
+            if isinstance(x, tuple) and x[0] == "count":
+                count = x[1]
+            elif isinstance(x, Token):
+                unit = str(x)
+            elif isinstance(x, list):
+                body = {k: v for k, v, _ in x}
+                lines = tuple((k, line) for k, _, line in x)
+        guards, guards_span = body.get("guards", ((), None))
+        return m.Sensor(name, kind, count, unit, body.get("mount", ()), guards,
+                        body.get("levels", ()), body.get("range"), body.get("resolution"),
+                        self._span(meta), guards_span, lines)
+
+    def count(self, meta, c):
+        return ("count", c[0])
+
+    def sensor_body(self, meta, c):
+        return list(c)
+
+    def mount(self, meta, c):
+        return ("mount", tuple(c), meta.line)
+
+    def guards(self, meta, c):
+        return ("guards", (tuple(str(t) for t in c), self._span(meta)), meta.line)
+
+    def levels(self, meta, c):
+        return ("levels", tuple(c), meta.line)
+
+    def level(self, meta, c):
+        return m.Level(str(c[0]), c[1] if len(c) > 1 else None, self._span(meta))
+
+    def range_(self, meta, c):
+        return ("range", (c[0], c[1]), meta.line)
+
+    def resolution(self, meta, c):
+        return ("resolution", c[0], meta.line)
+
+    def group(self, meta, c):
+        return m.Group(str(c[0]), c[1], self._span(meta))
+
+    def select(self, meta, c):
+        lo = c[1] if len(c) > 1 else None
+        hi = c[2] if len(c) > 2 else None
+        return m.Select(str(c[0]), lo, hi, self._span(meta))
+
+    # modules
+    def module(self, meta, c):
+        uses = tuple(str(x) for x in c[1:] if isinstance(x, Token))
+        items = [x for x in c[1:] if not isinstance(x, Token)]
+        always: tuple = ()
+        states, entries, asserts = [], [], []
+        for x in items:
+            if isinstance(x, tuple) and x and x[0] == "always":
+                always = always + x[1]
+            elif isinstance(x, m.State):
+                states.append(x)
+            elif isinstance(x, m.OnlyTo):
+                asserts.append(x)
+            else:
+                entries.append(x)
+        stateless = not states
+        if stateless:
+            states = [m.State(str(c[0]), True, False, tuple(entries), (), (), self._span(meta))]
+        elif entries:
+            # Entries beside states apply in every state, like `always`.
+            always = always + tuple(entries)
+        return m.Module(str(c[0]), uses, always, tuple(states), tuple(asserts), stateless,
+                        self._span(meta))
+
+    def always(self, meta, c):
+        return ("always", tuple(c))
+
+    def state(self, meta, c):
+        flags = [x for x in c[1:] if isinstance(x, str) and x in ("initial", "final")]
+        items = [x for x in c[1:] if not isinstance(x, str)]
+        return m.State(
+            name=str(c[0]),
+            initial="initial" in flags,
+            final="final" in flags,
+            entries=tuple(x for x in items if not isinstance(x, (m.Transition, m.Emit))),
+            transitions=tuple(x for x in items if isinstance(x, m.Transition)),
+            emits=tuple(x for x in items if isinstance(x, m.Emit)),
+            span=self._span(meta),
+        )
+
+    def dir_value(self, meta, c):
+        return m.DirValue(str(c[0]), c[1], self._span(meta))
+
+    def default(self, meta, c):
+        return m.Default(c[0], self._span(meta))
+
+    def peak(self, meta, c):
+        return m.Peak(c[0], c[1], self._span(meta))
+
+    def within(self, meta, c):
+        return m.Within(c[0], c[1], self._span(meta))
+
+    def each(self, meta, c):
+        return m.Each(c[0], c[1], str(c[2]), c[3], self._span(meta))
+
+    def bearing(self, meta, c):
+        return str(c[0])
+
+    def transition(self, meta, c):
+        target = c[0]
+        parts = dict(x for x in c[1:])
+        return m.Transition(str(target), parts.get("on"), parts.get("when"), parts.get("for"),
+                            parts.get("priority"), self._span(meta), _tok_span(self.path, target))
+
+    def on_event(self, meta, c):
+        return ("on", str(c[0]))
+
+    def when(self, meta, c):
+        return ("when", c[0])
+
+    def for_ticks(self, meta, c):
+        return ("for", c[0])
+
+    def priority(self, meta, c):
+        return ("priority", c[0])
+
+    def emit(self, meta, c):
+        parts = dict(x for x in c[1:])
+        return m.Emit(str(c[0]), parts.get("payload"), parts.get("after"), self._span(meta))
+
+    def payload(self, meta, c):
+        return ("payload", str(c[0]))
+
+    def after(self, meta, c):
+        return ("after", c[0])
+
+    def module_assert(self, meta, c):
+        return m.OnlyTo(str(c[0]), tuple(str(x) for x in c[1:]), self._span(meta))
+
+    # guards
+    def or_guard(self, meta, c):
+        return m.Or(tuple(c), self._span(meta))
+
+    def and_guard(self, meta, c):
+        return m.And(tuple(c), self._span(meta))
+
+    def negation(self, meta, c):
+        return m.Not(c[0], self._span(meta))
+
+    def compare(self, meta, c):
+        return m.Compare(c[0], c[1], str(c[2]), self._span(meta))
+
+    def quantified(self, meta, c):
+        return m.Quantified(c[0], c[1], c[2], str(c[3]), self._span(meta))
+
+    def counted(self, meta, c):
+        return m.Counted(c[0], c[1], str(c[2]), c[3], c[4], self._span(meta))
+
+    def in_state(self, meta, c):
+        return m.InState(str(c[0]), str(c[1]), self._span(meta))
+
+    def truth(self, meta, c):
+        return m.Truth(c[0] == "true", self._span(meta))
+
+    # modes
+    def mode(self, meta, c):
+        flags = [x for x in c[1:] if isinstance(x, str)]
+        ons = [x for x in c[1:] if isinstance(x, tuple)]
+        modules = tuple(n for _, names, _ in ons for n in names)
+        return m.Mode(str(c[0]), "initial" in flags, "final" in flags, modules,
+                      tuple(x for x in c[1:] if isinstance(x, m.Transition)), self._span(meta),
+                      ons[0][2] if ons else None)
+
+    def modules_on(self, meta, c):
+        return ("on", tuple(str(x) for x in c), self._span(meta))
+
+    # arbitration, table, mission, properties
+    def arbiter(self, meta, c):
+        return m.Arbiter(c[0], self._span(meta))
+
+    def subsumption(self, meta, c):
+        return m.Subsumption(tuple(c), self._span(meta))
+
+    def layer(self, meta, c):
+        return m.Layer(str(c[0]), c[1] if len(c) > 1 else None, self._span(meta))
+
+    def table(self, meta, c):
+        rows = tuple(x for x in c if isinstance(x, m.Row))
+        shifts = next((x[1] for x in c if isinstance(x, tuple) and x[0] == "shift"), ())
+        fixed = next((x[1] for x in c if isinstance(x, tuple) and x[0] == "fixed"), ())
+        return m.Table(rows, shifts, fixed, self._span(meta))
+
+    def row(self, meta, c):
+        return m.Row(str(c[0]), str(c[1]), self._span(meta))
+
+    def gap_row(self, meta, c):
+        return m.Row(None, str(c[0]), self._span(meta))
+
+    def shift(self, meta, c):
+        return ("shift", tuple(c))
+
+    def shift_entry(self, meta, c):
+        return m.Shift(str(c[0]), c[1], self._span(meta))
+
+    def fixed(self, meta, c):
+        return ("fixed", tuple(c))
+
+    def fixed_entry(self, meta, c):
+        return m.Fixed(str(c[0]), str(c[1]), self._span(meta))
+
+    def mission(self, meta, c):
+        lines = tuple((k, t.line) for k, t in zip(("landmarks", "compass", "advance"), c))
+        return m.Mission(str(c[0]), str(c[1]), str(c[2]), self._span(meta), lines)
+
+    def assert_never(self, meta, c):
+        target = c[0]
+        if isinstance(target, m.Each):
+            return m.NeverSelects((), target, self._span(meta))
+        return m.NeverSelects(target, None, self._span(meta))
+
+    def each_target(self, meta, c):
+        return m.Each(c[0], c[1], str(c[2]), 0, self._span(meta))
+
+    def dir_list(self, meta, c):
+        return tuple(str(x) for x in c)
+
+    def assert_only(self, meta, c):
+        return m.SelectsOnlyWhen(tuple(str(x) for x in c[:-1]), c[-1], self._span(meta))

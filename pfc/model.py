@@ -1,0 +1,472 @@
+"""The typed spec model that every stage after the parser reads.
+
+Everything is a frozen dataclass. Each node keeps the `Span` of the text it came
+from; spans never take part in equality, so a model parsed from canonical text
+equals the model it was printed from.
+
+Numbers the user may write as a named constant are `Num`: an `int` or a
+`ConstRef`. `Spec.value()` resolves them once the constants are known.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Union
+
+
+@dataclass(frozen=True)
+class Span:
+    path: str
+    line: int
+    column: int
+    end_line: int
+    end_column: int
+
+
+def _span():
+    return field(default=None, compare=False, repr=False)
+
+
+@dataclass(frozen=True)
+class ConstRef:
+    name: str
+    span: Span | None = _span()
+
+
+Num = Union[int, ConstRef]
+
+
+# ---------------------------------------------------------------- robot frame
+
+@dataclass(frozen=True)
+class Direction:
+    name: str
+    angle: Num
+    span: Span | None = _span()
+
+
+@dataclass(frozen=True)
+class Interval:
+    """A closed interval of stride differences; `None` is an open end."""
+    lo: Num | None
+    hi: Num | None
+
+
+@dataclass(frozen=True)
+class StrideClass:
+    name: str
+    interval: Interval
+    span: Span | None = _span()
+
+
+@dataclass(frozen=True)
+class Gait:
+    kind: str            # crawl | rotate | stop
+    way: str | None      # crawl: forward | backward; rotate: left | right
+    yaw: Num | None      # rotate: degrees per gait cycle
+    span: Span | None = _span()
+
+
+@dataclass(frozen=True)
+class StrideEffect:
+    side: str            # left | right
+    op: str              # "+" adds `amount` (which may be negative), "=" sets it
+    amount: Num
+    span: Span | None = _span()
+
+
+@dataclass(frozen=True)
+class Command:
+    name: str
+    gait: Gait | None
+    effects: tuple[StrideEffect, ...]
+    span: Span | None = _span()
+
+
+@dataclass(frozen=True)
+class Robot:
+    name: str
+    directions: tuple[Direction, ...]
+    potential: tuple[Num, Num] | None
+    stride: tuple[Num, Num] | None
+    stride_start: tuple[Num, Num] | None
+    period: tuple[Num, str] | None
+    stride_classes: tuple[StrideClass, ...]
+    commands: tuple[Command, ...]
+    span: Span | None = _span()
+    lines: tuple[tuple[str, int], ...] = field(default=(), compare=False, repr=False)
+
+
+# ---------------------------------------------------------------- sensors
+
+@dataclass(frozen=True)
+class Level:
+    name: str
+    below: Num | None    # the reading is this level when below the threshold; None: the rest
+    span: Span | None = _span()
+
+
+@dataclass(frozen=True)
+class Sensor:
+    name: str
+    kind: str            # distance | compass | landmark
+    count: Num | None
+    unit: str | None
+    mounts: tuple[Num, ...]
+    guards: tuple[str, ...]
+    levels: tuple[Level, ...]
+    range: tuple[Num, Num] | None
+    resolution: Num | None
+    span: Span | None = _span()
+    guards_span: Span | None = _span()
+    lines: tuple[tuple[str, int], ...] = field(default=(), compare=False, repr=False)
+
+
+LANDMARK_LEVELS = ("none", "wide", "short")
+
+
+@dataclass(frozen=True)
+class Select:
+    """A sensor or group by name, optionally narrowed to one element or a slice."""
+    name: str
+    lo: Num | None = None
+    hi: Num | None = None
+    span: Span | None = _span()
+
+
+@dataclass(frozen=True)
+class Group:
+    name: str
+    select: Select
+    span: Span | None = _span()
+
+
+# ---------------------------------------------------------------- guards
+
+@dataclass(frozen=True)
+class Compare:
+    """One element's level compared with a named level: `dist[0] <= mid`."""
+    select: Select
+    op: str
+    level: str
+    span: Span | None = _span()
+
+
+@dataclass(frozen=True)
+class Quantified:
+    """`any`, `all` or `no` elements of a selection compare true."""
+    quantifier: str
+    select: Select
+    op: str
+    level: str
+    span: Span | None = _span()
+
+
+@dataclass(frozen=True)
+class Counted:
+    """`count(ir == short) >= 3`."""
+    select: Select
+    op: str
+    level: str
+    count_op: str
+    count: Num
+    span: Span | None = _span()
+
+
+@dataclass(frozen=True)
+class InState:
+    module: str
+    state: str
+    span: Span | None = _span()
+
+
+@dataclass(frozen=True)
+class Truth:
+    value: bool
+    span: Span | None = _span()
+
+
+@dataclass(frozen=True)
+class Not:
+    operand: Guard
+    span: Span | None = _span()
+
+
+@dataclass(frozen=True)
+class And:
+    operands: tuple[Guard, ...]
+    span: Span | None = _span()
+
+
+@dataclass(frozen=True)
+class Or:
+    operands: tuple[Guard, ...]
+    span: Span | None = _span()
+
+
+Guard = Union[Compare, Quantified, Counted, InState, Truth, Not, And, Or]
+
+
+# ---------------------------------------------------------------- vectors
+
+@dataclass(frozen=True)
+class DirValue:
+    direction: str
+    value: Num
+    span: Span | None = _span()
+
+
+@dataclass(frozen=True)
+class Default:
+    value: Num
+    span: Span | None = _span()
+
+
+@dataclass(frozen=True)
+class Peak:
+    """The direction nearest to a bearing gets `value`."""
+    sensor: str          # bearing(heading): the mission target; bearing(ir): the landmark
+    value: Num
+    span: Span | None = _span()
+
+
+@dataclass(frozen=True)
+class Within:
+    """Directions within `degrees` of the peak (but not the peak) get `value`."""
+    degrees: Num
+    value: Num
+    span: Span | None = _span()
+
+
+@dataclass(frozen=True)
+class Each:
+    """Each direction guarded by an element that compares true gets `value` (by ⊕)."""
+    select: Select
+    op: str
+    level: str
+    value: Num
+    span: Span | None = _span()
+
+
+Entry = Union[DirValue, Default, Peak, Within, Each]
+
+
+# ---------------------------------------------------------------- machines
+
+@dataclass(frozen=True)
+class Transition:
+    target: str
+    event: str | None
+    guard: Guard | None
+    ticks: Num | None    # the guard must hold for this many consecutive ticks
+    priority: Num | None
+    span: Span | None = _span()
+    target_span: Span | None = _span()
+
+
+@dataclass(frozen=True)
+class Emit:
+    event: str
+    payload: str | None  # the landmark sensor whose seen ID the event carries
+    after: Num | None    # emitted once the state has held this many consecutive ticks
+    span: Span | None = _span()
+
+
+@dataclass(frozen=True)
+class State:
+    name: str
+    initial: bool
+    final: bool
+    entries: tuple[Entry, ...]
+    transitions: tuple[Transition, ...]
+    emits: tuple[Emit, ...]
+    span: Span | None = _span()
+
+
+@dataclass(frozen=True)
+class OnlyTo:
+    """`assert Urgent only -> Rotate`: the states a state may go to."""
+    state: str
+    targets: tuple[str, ...]
+    span: Span | None = _span()
+
+
+@dataclass(frozen=True)
+class Module:
+    name: str
+    uses: tuple[str, ...]
+    always: tuple[Entry, ...]
+    states: tuple[State, ...]
+    asserts: tuple[OnlyTo, ...]
+    stateless: bool      # written without states: one implicit state named like the module
+    span: Span | None = _span()
+
+    def state(self, name: str) -> State | None:
+        return next((s for s in self.states if s.name == name), None)
+
+
+@dataclass(frozen=True)
+class Mode:
+    name: str
+    initial: bool
+    final: bool
+    modules: tuple[str, ...]
+    transitions: tuple[Transition, ...]
+    span: Span | None = _span()
+    modules_span: Span | None = _span()
+
+
+# ---------------------------------------------------------------- arbitration, table, mission
+
+@dataclass(frozen=True)
+class Arbiter:
+    kind: str            # potential | subsumption
+    span: Span | None = _span()
+
+
+@dataclass(frozen=True)
+class Layer:
+    module: str
+    guard: Guard | None  # when the module is active; None: whenever it is switched on
+    span: Span | None = _span()
+
+
+@dataclass(frozen=True)
+class Subsumption:
+    layers: tuple[Layer, ...]   # highest priority first
+    span: Span | None = _span()
+
+
+@dataclass(frozen=True)
+class Row:
+    direction: str | None       # None: a `-` row between two directions
+    command: str
+    span: Span | None = _span()
+
+
+@dataclass(frozen=True)
+class Shift:
+    stride_class: str
+    rows: Num
+    span: Span | None = _span()
+
+
+@dataclass(frozen=True)
+class Fixed:
+    direction: str
+    command: str
+    span: Span | None = _span()
+
+
+@dataclass(frozen=True)
+class Table:
+    rows: tuple[Row, ...]
+    shifts: tuple[Shift, ...]
+    fixed: tuple[Fixed, ...]
+    span: Span | None = _span()
+
+
+@dataclass(frozen=True)
+class Mission:
+    landmarks: str       # the landmark sensor: only the current leg's landmark counts
+    compass: str         # the compass whose bearing() points along the current leg
+    advance_on: str      # the event whose landmark ID ends a leg
+    span: Span | None = _span()
+    lines: tuple[tuple[str, int], ...] = field(default=(), compare=False, repr=False)
+
+
+MISSION_EVENTS = ("leg", "complete")   # emitted by the mission, consumed by modes
+
+
+# ---------------------------------------------------------------- properties
+
+@dataclass(frozen=True)
+class NeverSelects:
+    """No reachable situation selects these directions (or a direction guarded so)."""
+    directions: tuple[str, ...]
+    each: Each | None           # `each dist <= near` (value unused)
+    span: Span | None = _span()
+
+
+@dataclass(frozen=True)
+class SelectsOnlyWhen:
+    directions: tuple[str, ...]
+    guard: Guard
+    span: Span | None = _span()
+
+
+Property = Union[NeverSelects, SelectsOnlyWhen]
+
+
+# ---------------------------------------------------------------- files and specs
+
+@dataclass(frozen=True)
+class Import:
+    path: str
+    span: Span | None = _span()
+
+
+@dataclass(frozen=True)
+class Const:
+    name: str
+    value: int
+    span: Span | None = _span()
+
+
+Item = Union[Import, Const, Robot, Sensor, Group, Module, Mode, Arbiter,
+             Subsumption, Table, Mission, NeverSelects, SelectsOnlyWhen]
+
+
+@dataclass(frozen=True)
+class SpecFile:
+    """One source file's declarations, in source order (what `pfc fmt` prints)."""
+    path: str = field(compare=False)
+    items: tuple[Item, ...]
+
+
+@dataclass(frozen=True)
+class Spec:
+    """A spec with its imports merged in: what checks, codegen and the simulator read."""
+    path: str
+    files: tuple[SpecFile, ...]        # the root file first, then imports depth-first
+    consts: tuple[Const, ...]
+    robot: Robot | None
+    sensors: tuple[Sensor, ...]
+    groups: tuple[Group, ...]
+    modules: tuple[Module, ...]
+    modes: tuple[Mode, ...]
+    arbiter: Arbiter | None
+    subsumption: Subsumption | None
+    table: Table | None
+    mission: Mission | None
+    properties: tuple[Property, ...]
+
+    def value(self, num: Num) -> int:
+        """Resolve a number; an unknown constant is a check error, reported elsewhere."""
+        if isinstance(num, ConstRef):
+            for c in self.consts:
+                if c.name == num.name:
+                    return c.value
+            raise KeyError(num.name)
+        return num
+
+    def sensor(self, name: str) -> Sensor | None:
+        return next((s for s in self.sensors if s.name == name), None)
+
+    def group(self, name: str) -> Group | None:
+        return next((g for g in self.groups if g.name == name), None)
+
+    def module(self, name: str) -> Module | None:
+        return next((m for m in self.modules if m.name == name), None)
+
+    def mode(self, name: str) -> Mode | None:
+        return next((m for m in self.modes if m.name == name), None)
+
+    def command(self, name: str) -> Command | None:
+        if self.robot is None:
+            return None
+        return next((c for c in self.robot.commands if c.name == name), None)
+
+    @property
+    def direction_names(self) -> tuple[str, ...]:
+        return tuple(d.name for d in self.robot.directions) if self.robot else ()
