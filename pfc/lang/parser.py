@@ -79,7 +79,7 @@ def _resync_offset(text: str, e: UnexpectedInput) -> int | None:
     line = getattr(e, "line", None)
     if not isinstance(line, int) or line < 1:
         return None
-    pattern = re.compile(r"^[ \t]*(%s)\b" % "|".join(TOP_LEVEL), re.M)
+    pattern = re.compile(r"^(%s)\b" % "|".join(TOP_LEVEL), re.M)   # unindented: top level
     start = 0
     for _ in range(line):          # the offset where the line after the error begins
         nl = text.find("\n", start)
@@ -98,7 +98,7 @@ _WORDS = {"NAME": "a name", "INT": "a number", "STRING": "a quoted file name", "
 _NAME_ROLE = {
     "directions": "a direction name", "levels": "a level name", "stride_diff": "a stride class name",
     "table": "a direction name", "state": "a direction name", "always": "a direction name",
-    "module": "a direction name or `state`", "subsumption": "a module name", "command": "an effect",
+    "module": "a direction name", "subsumption": "a module name", "command": "an effect",
 }
 _NAME_AFTER = {"->": "a state or mode name", "on": "a name", "uses": "a sensor name",
                "import": "a quoted file name", "at": "a number", "guards": "a direction name",
@@ -168,9 +168,11 @@ def _syntax_diagnostic(e: UnexpectedInput, text: str, path: str) -> Diagnostic:
     tok = e.token
     block, previous = _context(e)
     role = _NAME_AFTER.get(previous or "") or _NAME_ROLE.get(block or "")
-    expected = sorted({_describe(t, parser, role) for t in e.expected})
-    if len(expected) > 6:
-        expected = expected[:6] + ["..."]
+    # `}` first: when it is expected, a missing brace is the likeliest mistake
+    expected = sorted({_describe(t, parser, role) for t in e.expected},
+                      key=lambda w: (w != "`}`", not w.startswith("a"), w))
+    if len(expected) > 8:
+        expected = expected[:8] + ["..."]
     words = " or ".join(expected) if len(expected) <= 2 else ", ".join(expected[:-1]) + " or " + expected[-1]
     if tok.type == "$END":
         line, col = _end_position(text)

@@ -1,0 +1,637 @@
+"""Semantic checks: names resolve, types and ranges hold, vectors and the table are complete.
+
+Every check appends to one list, so a file's errors all come out in one run.
+Each message names the element and points at the text that is wrong.
+"""
+
+from __future__ import annotations
+
+from .. import model as m
+from ..diagnostics import ERROR, WARNING, Diagnostic, did_you_mean
+
+MAX_ELEMENTS = 64      # more sensor elements than any robot has: a typo, not a robot
+MAX_STRIDE_LEVELS = 100
+LEVELED = ("distance", "landmark")
+
+
+class _Checker:
+    def __init__(self, spec: m.Spec):
+        self.spec = spec
+        self.out: list[Diagnostic] = []
+        self.dirs = spec.direction_names
+        self.lo, self.hi = -10, 10
+
+    # ------------------------------------------------------------ helpers
+    def error(self, message, span, hint=None):
+        self.out.append(Diagnostic(ERROR, message, span, hint))
+
+    def warn(self, message, span, hint=None):
+        self.out.append(Diagnostic(WARNING, message, span, hint))
+
+    def val(self, n, span=None) -> int | None:
+        if isinstance(n, m.ConstRef):
+            try:
+                return self.spec.value(n)
+            except KeyError:
+                self.error(f"unknown constant `{n.name}`", n.span or span,
+                           did_you_mean(n.name, [c.name for c in self.spec.consts]))
+                return None
+        return n
+
+    def direction(self, name, span, what="direction"):
+        if name not in self.dirs:
+            self.error(f"unknown {what} `{name}`", span,
+                       did_you_mean(name, self.dirs) or (f"the directions are {', '.join(self.dirs)}" if self.dirs else None))
+            return False
+        return True
+
+    def potential(self, n, span):
+        v = self.val(n, span)
+        if v is not None and not self.lo <= v <= self.hi:
+            self.error(f"potential {v} is outside the declared range {self.lo} .. {self.hi}", span)
+        return v
+
+    # ------------------------------------------------------------ entry point
+    def run(self) -> list[Diagnostic]:
+        self.robot()
+        for s in self.spec.sensors:
+            self.sensor(s)
+        for g in self.spec.groups:
+            self.select(g.select, g.span, allow_group=False)
+        for mod in self.spec.modules:
+            self.module(mod)
+        self.modes()
+        self.arbitration()
+        self.table()
+        self.mission()
+        self.properties()
+        return self.out
+
+    # ------------------------------------------------------------ robot
+    def robot(self):
+        r = self.spec.robot
+        if r is None:
+            self.error("the spec declares no `robot`", m.Span(self.spec.path, 1, 1, 1, 2),
+                       "a spec needs `robot NAME { directions { ... } ... }`")
+            return
+        if not r.name.isidentifier() or r.name.startswith("_"):
+            self.error(f"robot name `{r.name}` cannot name a Python package", r.span)
+        seen, angles = {}, {}
+        for d in r.directions:
+            if d.name in seen:
+                self.error(f"direction `{d.name}` is declared twice", d.span)
+            seen[d.name] = d
+            a = self.val(d.angle, d.span)
+            if a is not None:
+                if not 0 <= a < 360:
+                    self.error(f"direction angle {a} is outside 0 .. 359", d.span,
+                               "angles are degrees counter-clockwise from the front")
+                elif a in angles:
+                    self.error(f"directions `{angles[a]}` and `{d.name}` have the same angle {a}", d.span)
+                angles.setdefault(a, d.name)
+        if len(r.directions) < 2:
+            self.error("a robot needs at least 2 directions", r.span)
+        elif 0 not in angles:
+            self.error("no direction has angle 0 (the front)", r.span,
+                       "selection breaks ties towards the front, so one direction must be at 0")
+        if r.potential is None:
+            self.error("the robot declares no `potential` range", r.span, "e.g. `potential -10 .. 10`")
+        else:
+            lo, hi = (self.val(x, r.span) for x in r.potential)
+            if lo is not None and hi is not None:
+                if not lo < 0 < hi:
+                    self.error(f"potential range {lo} .. {hi} must include negative and positive values",
+                               r.span, "negative values forbid a direction; the paper uses -10 .. 10")
+                else:
+                    self.lo, self.hi = lo, hi
+        self.strides(r)
+        names = set()
+        for c in r.commands:
+            if c.name in names:
+                self.error(f"command `{c.name}` is declared twice", c.span)
+            names.add(c.name)
+            if c.gait is None:
+                self.error(f"command `{c.name}` has no gait", c.span,
+                           "add `gait crawl forward`, `gait rotate left 30` or `gait stop`")
+            elif c.gait.kind == "rotate":
+                yaw = self.val(c.gait.yaw, c.gait.span)
+                if yaw is not None and not 0 < yaw <= 180:
+                    self.error(f"rotation of {yaw} degrees per cycle is outside 1 .. 180", c.gait.span)
+            sides = set()
+            for e in c.effects:
+                if e.side in sides:
+                    self.error(f"command `{c.name}` changes the {e.side} stride twice", e.span)
+                sides.add(e.side)
+                self.val(e.amount, e.span)
+        if r.period is not None:
+            p = self.val(r.period[0], r.span)
+            if r.period[1] not in ("ms", "s"):
+                self.error(f"unknown period unit `{r.period[1]}`", r.span, "write `ms` or `s`")
+            elif p is not None and p <= 0:
+                self.error(f"the control period must be positive, not {p}", r.span)
+
+    def strides(self, r: m.Robot):
+        if r.stride is None:
+            self.error("the robot declares no `stride` levels", r.span, "e.g. `stride 1 .. 10 start 5 5`")
+            return
+        lo, hi = (self.val(x, r.span) for x in r.stride)
+        start = [self.val(x, r.span) for x in r.stride_start]
+        if lo is None or hi is None:
+            return
+        if not lo < hi:
+            self.error(f"stride levels {lo} .. {hi} are empty", r.span)
+            return
+        if hi - lo > MAX_STRIDE_LEVELS:
+            self.error(f"{hi - lo + 1} stride levels are too many (at most {MAX_STRIDE_LEVELS + 1})", r.span)
+            return
+        for side, s in zip(("left", "right"), start):
+            if s is not None and not lo <= s <= hi:
+                self.error(f"the start {side} stride {s} is outside {lo} .. {hi}", r.span)
+        if not r.stride_classes:
+            self.error("the robot declares no `stride_diff` classes", r.span,
+                       "Table 1 needs the 5 classes of the stride difference")
+            return
+        span = hi - lo
+        owner: dict[int, str] = {}
+        names = set()
+        for c in r.stride_classes:
+            if c.name in names:
+                self.error(f"stride class `{c.name}` is declared twice", c.span)
+            names.add(c.name)
+            a = -span if c.interval.lo is None else self.val(c.interval.lo, c.span)
+            b = span if c.interval.hi is None else self.val(c.interval.hi, c.span)
+            if a is None or b is None:
+                continue
+            if a > b:
+                self.error(f"stride class `{c.name}` is empty: {a} .. {b}", c.span)
+                continue
+            for d in range(max(a, -span), min(b, span) + 1):
+                if d in owner:
+                    self.error(f"stride classes `{owner[d]}` and `{c.name}` both hold the difference {d}", c.span)
+                    break
+                owner[d] = c.name
+        missing = [d for d in range(-span, span + 1) if d not in owner]
+        if missing and len(owner) > 0:
+            self.error(f"no stride class holds the difference {_ranges(missing)}",
+                       r.stride_classes[0].span,
+                       f"left - right lies in {-span} .. {span}: the classes must cover it all")
+
+    # ------------------------------------------------------------ sensors
+    def sensor(self, s: m.Sensor):
+        count = self.val(s.count, s.span) if s.count is not None else None
+        if s.kind == "compass":
+            if s.count is not None or s.mounts or s.guards or s.levels:
+                self.error(f"compass `{s.name}` takes no count, `at`, `guards` or `levels`", s.span,
+                           "a compass gives one bearing in degrees")
+            return
+        if count is None:
+            if s.count is None:
+                self.error(f"{s.kind} sensor `{s.name}` needs an element count", s.span,
+                           f"e.g. `sensor {s.name}: {s.kind}[8]`")
+            return
+        if not 1 <= count <= MAX_ELEMENTS:
+            self.error(f"sensor `{s.name}` has {count} elements; 1 .. {MAX_ELEMENTS} are allowed", s.span)
+            return
+        if len(s.mounts) != count:
+            self.error(f"sensor `{s.name}` has {count} elements but {len(s.mounts)} `at` angles", s.span)
+        for a in s.mounts:
+            v = self.val(a, s.span)
+            if v is not None and not -360 < v < 360:
+                self.error(f"mounting angle {v} of `{s.name}` is outside -359 .. 359", s.span)
+        if len(s.guards) != count:
+            self.error(f"sensor `{s.name}` has {count} elements but {len(s.guards)} guarded directions",
+                       s.guards_span or s.span)
+        for g in s.guards:
+            self.direction(g, s.guards_span or s.span)
+        if s.kind == "landmark":
+            if s.levels:
+                self.error(f"landmark receivers have fixed levels {', '.join(m.LANDMARK_LEVELS)}",
+                           s.levels[0].span)
+            return
+        if len(s.levels) < 2:
+            self.error(f"distance sensor `{s.name}` needs at least 2 levels", s.span,
+                       "e.g. `levels { danger < 15, near < 30, mid < 50, far }`")
+            return
+        last = None
+        names = set()
+        for i, lv in enumerate(s.levels):
+            if lv.name in names:
+                self.error(f"level `{lv.name}` is declared twice", lv.span)
+            names.add(lv.name)
+            if i == len(s.levels) - 1:
+                if lv.below is not None:
+                    self.error(f"the last level `{lv.name}` takes no threshold: it is everything beyond",
+                               lv.span, f"write `{lv.name}` alone")
+                continue
+            if lv.below is None:
+                self.error(f"level `{lv.name}` needs a threshold (`{lv.name} < N`)", lv.span,
+                           "only the last level is open-ended")
+                continue
+            t = self.val(lv.below, lv.span)
+            if t is not None and last is not None and t <= last:
+                self.error(f"level thresholds must increase: {t} after {last}", lv.span)
+            last = t if t is not None else last
+        if s.range is not None:
+            a, b = (self.val(x, s.span) for x in s.range)
+            if a is not None and b is not None and not 0 <= a < b:
+                self.error(f"sensor range {a} .. {b} is empty or negative", s.span)
+
+    # ------------------------------------------------------------ selections and guards
+    def resolve(self, sel: m.Select) -> m.Sensor | None:
+        """The sensor a selection reads (through a group), or None if unknown."""
+        g = self.spec.group(sel.name)
+        name = g.select.name if g else sel.name
+        return self.spec.sensor(name)
+
+    def elements(self, sel: m.Select) -> list[int]:
+        """Element indices a selection covers (through a group); [] when unresolvable."""
+        g = self.spec.group(sel.name)
+        base = g.select if g else sel
+        s = self.spec.sensor(base.name)
+        if s is None:
+            return []
+        n = self.val(s.count, s.span) if s.count is not None else 1
+        if n is None or not 1 <= n <= MAX_ELEMENTS:
+            return []
+        idx = list(range(n))
+        for part in ((base, sel) if g else (sel,)):
+            if part.lo is not None:
+                lo = self.val(part.lo, part.span)
+                hi = self.val(part.hi, part.span) if part.hi is not None else lo
+                if lo is None or hi is None:
+                    return []
+                idx = [idx[i] for i in range(len(idx)) if lo <= i <= hi]
+        return idx
+
+    def select(self, sel: m.Select, span, allow_group=True, uses=None) -> m.Sensor | None:
+        g = self.spec.group(sel.name)
+        if g is not None and not allow_group:
+            self.error(f"`{sel.name}` is a group; a group selects from a sensor", sel.span)
+            return None
+        s = self.resolve(sel)
+        if s is None:
+            names = [x.name for x in self.spec.sensors] + ([x.name for x in self.spec.groups] if allow_group else [])
+            self.error(f"unknown sensor or group `{sel.name}`", sel.span, did_you_mean(sel.name, names))
+            return None
+        if uses is not None and s.name not in uses:
+            self.error(f"`{sel.name}` reads sensor `{s.name}`, which this module does not use",
+                       sel.span, f"add it to `uses`, or read only {', '.join(uses)}")
+        n = self.val(s.count, s.span) if s.count is not None else None
+        base = g.select if g else None
+        for part in ((base, sel) if base else (sel,)):
+            if part.lo is None:
+                continue
+            if s.kind == "compass":
+                self.error(f"compass `{s.name}` has no elements to index", part.span)
+                return s
+            size = len(self.elements(m.Select(part.name))) if part is sel and g else n
+            lo = self.val(part.lo, part.span)
+            hi = self.val(part.hi, part.span) if part.hi is not None else lo
+            if lo is None or hi is None or size is None:
+                continue
+            if not 0 <= lo <= hi < size:
+                what = f"[{lo}]" if part.hi is None else f"[{lo}..{hi}]"
+                self.error(f"index {what} is out of range: `{part.name}` has elements 0 .. {size - 1}",
+                           part.span)
+        return s
+
+    def level(self, sel: m.Select, level: str, span, uses=None) -> m.Sensor | None:
+        s = self.select(sel, span, uses=uses)
+        if s is None:
+            return None
+        if s.kind not in LEVELED:
+            self.error(f"`{s.name}` is a {s.kind}: it has no levels to compare", span,
+                       "compare distance sensors and landmark receivers; a compass feeds `bearing()`")
+            return None
+        names = [x.name for x in s.levels] if s.kind == "distance" else list(m.LANDMARK_LEVELS)
+        if level not in names:
+            self.error(f"unknown level `{level}` of {s.kind} sensor `{s.name}`", span,
+                       did_you_mean(level, names) or f"its levels are {', '.join(names)}")
+        return s
+
+    def guard(self, g: m.Guard, uses=None, in_module=False):
+        if isinstance(g, (m.And, m.Or)):
+            for x in g.operands:
+                self.guard(x, uses, in_module)
+        elif isinstance(g, m.Not):
+            self.guard(g.operand, uses, in_module)
+        elif isinstance(g, m.Compare):
+            s = self.level(g.select, g.level, g.span, uses)
+            if s is not None and len(self.elements(g.select)) != 1:
+                self.error(f"`{g.select.name}` has {len(self.elements(g.select))} elements: "
+                           "compare one element, or say `any`, `all` or `no`", g.span,
+                           f"e.g. `any {g.select.name} {g.op} {g.level}`")
+        elif isinstance(g, m.Quantified):
+            self.level(g.select, g.level, g.span, uses)
+        elif isinstance(g, m.Counted):
+            s = self.level(g.select, g.level, g.span, uses)
+            n = self.val(g.count, g.span)
+            size = len(self.elements(g.select)) if s else None
+            if n is not None and size and not 0 <= n <= size:
+                self.error(f"count {n} can never be reached: `{g.select.name}` has {size} elements", g.span)
+        elif isinstance(g, m.InState):
+            if in_module:
+                self.error("a module's guards read its own sensors, not other modules' states", g.span,
+                           "modules are independent; test module states in modes or the arbiter")
+                return
+            mod = self.spec.module(g.module)
+            if mod is None:
+                self.error(f"unknown module `{g.module}`", g.span,
+                           did_you_mean(g.module, [x.name for x in self.spec.modules]))
+            elif mod.state(g.state) is None:
+                self.error(f"module `{mod.name}` has no state `{g.state}`", g.span,
+                           did_you_mean(g.state, [s.name for s in mod.states]))
+
+    # ------------------------------------------------------------ modules
+    def entries(self, entries, mod: m.Module, where: str, need_complete: bool, span):
+        given, has_default, has_peak = set(), False, False
+        for e in entries:
+            if isinstance(e, m.DirValue):
+                if self.direction(e.direction, e.span):
+                    if e.direction in given:
+                        self.error(f"direction `{e.direction}` is given twice in {where}", e.span)
+                    given.add(e.direction)
+                self.potential(e.value, e.span)
+            elif isinstance(e, m.Default):
+                if has_default:
+                    self.error(f"{where} has two `else` values", e.span)
+                has_default = True
+                self.potential(e.value, e.span)
+            elif isinstance(e, m.Peak):
+                has_peak = True
+                s = self.spec.sensor(e.sensor)
+                if s is None:
+                    self.error(f"unknown sensor `{e.sensor}` in bearing()", e.span,
+                               did_you_mean(e.sensor, [x.name for x in self.spec.sensors]))
+                elif s.kind == "distance":
+                    self.error(f"`{s.name}` is a distance sensor: bearing() needs a compass or landmark receivers",
+                               e.span)
+                elif s.name not in mod.uses:
+                    self.error(f"bearing({s.name}) reads a sensor module `{mod.name}` does not use", e.span)
+                elif s.kind == "compass" and self.spec.mission is None:
+                    self.error(f"bearing({s.name}) points along the mission's leg, but the spec has no `mission`",
+                               e.span, "add `mission { landmarks ..., compass ..., advance on ... }`")
+                self.potential(e.value, e.span)
+            elif isinstance(e, m.Within):
+                if not has_peak:
+                    self.error("`within` needs a `peak at` before it", e.span)
+                d = self.val(e.degrees, e.span)
+                if d is not None and not 0 < d <= 180:
+                    self.error(f"`within {d}` is outside 1 .. 180 degrees", e.span)
+                self.potential(e.value, e.span)
+            elif isinstance(e, m.Each):
+                s = self.level(e.select, e.level, e.span, mod.uses)
+                if s is not None and not s.guards:
+                    self.error(f"`{s.name}` guards no directions", e.span)
+                self.potential(e.value, e.span)
+        if need_complete and not has_default:
+            missing = [d for d in self.dirs if d not in given]
+            if missing:
+                self.error(f"{where} gives no value for {', '.join(missing)}", span,
+                           "give each direction a value, or add `else N`")
+
+    def module(self, mod: m.Module):
+        for u in mod.uses:
+            if self.spec.sensor(u) is None:
+                self.error(f"module `{mod.name}` uses unknown sensor `{u}`", mod.span,
+                           did_you_mean(u, [s.name for s in self.spec.sensors]))
+        if mod.always:
+            self.entries(mod.always, mod, f"the `always` rules of `{mod.name}`", False, mod.span)
+            for e in mod.always:
+                if isinstance(e, (m.Default, m.Peak, m.Within)):
+                    self.error("`always` takes direction values and `each` rules only", e.span)
+        names: dict[str, m.State] = {}
+        for s in mod.states:
+            if s.name in names:
+                self.error(f"state `{s.name}` is declared twice in module `{mod.name}`", s.span)
+            names[s.name] = s
+        initial = [s for s in mod.states if s.initial]
+        if not initial:
+            self.error(f"module `{mod.name}` has no initial state", mod.span,
+                       f"mark one: `state {mod.states[0].name} initial {{`" if mod.states else None)
+        for extra in initial[1:]:
+            self.error(f"module `{mod.name}` has a second initial state `{extra.name}`", extra.span,
+                       f"`{initial[0].name}` is already initial")
+        state_names = list(names)
+        for s in mod.states:
+            where = f"module `{mod.name}`" if mod.stateless else f"state `{s.name}`"
+            self.entries(s.entries, mod, where, True, s.span)
+            for t in s.transitions:
+                if t.target not in names:
+                    self.error(f"module `{mod.name}` has no state `{t.target}`", t.target_span or t.span,
+                               did_you_mean(t.target, state_names))
+                if t.event is not None:
+                    self.error("a module's transitions take `when`, not `on EVENT`", t.span,
+                               "events switch event modes")
+                self.transition_numbers(t)
+                if t.guard is not None:
+                    self.guard(t.guard, mod.uses, in_module=True)
+            for e in s.emits:
+                if e.payload is not None:
+                    p = self.spec.sensor(e.payload)
+                    if p is None or p.kind != "landmark":
+                        self.error(f"`id({e.payload})` needs landmark receivers", e.span,
+                                   did_you_mean(e.payload, [x.name for x in self.spec.sensors if x.kind == "landmark"]))
+                    elif p.name not in mod.uses:
+                        self.error(f"`id({p.name})` reads a sensor module `{mod.name}` does not use", e.span)
+                if e.after is not None:
+                    a = self.val(e.after, e.span)
+                    if a is not None and a < 1:
+                        self.error(f"`after {a} ticks` must be at least 1", e.span)
+        for a in mod.asserts:
+            src = names.get(a.state)
+            if src is None:
+                self.error(f"module `{mod.name}` has no state `{a.state}`", a.span,
+                           did_you_mean(a.state, state_names))
+                continue
+            for t in a.targets:
+                if t not in names:
+                    self.error(f"module `{mod.name}` has no state `{t}`", a.span, did_you_mean(t, state_names))
+            for t in src.transitions:
+                if t.target in names and t.target not in a.targets and t.target != a.state:
+                    self.error(f"state `{a.state}` goes to `{t.target}`, but the module asserts "
+                               f"`{a.state}` only -> {', '.join(a.targets)}", t.target_span or t.span)
+
+    def transition_numbers(self, t: m.Transition):
+        if t.ticks is not None:
+            n = self.val(t.ticks, t.span)
+            if n is not None and n < 1:
+                self.error(f"`for {n} ticks` must be at least 1", t.span)
+        if t.priority is not None:
+            p = self.val(t.priority, t.span)
+            if p is not None and p < 0:
+                self.error(f"priority {p} must not be negative", t.span)
+
+    # ------------------------------------------------------------ modes
+    def emitted(self) -> dict[str, m.Emit]:
+        found = {}
+        for mod in self.spec.modules:
+            for s in mod.states:
+                for e in s.emits:
+                    found.setdefault(e.event, e)
+        return found
+
+    def modes(self):
+        modes = self.spec.modes
+        module_names = [x.name for x in self.spec.modules]
+        if not modes:
+            return
+        names: dict[str, m.Mode] = {}
+        for md in modes:
+            if md.name in names:
+                self.error(f"mode `{md.name}` is declared twice", md.span)
+            names[md.name] = md
+        initial = [md for md in modes if md.initial]
+        if not initial:
+            self.error("no event mode is initial", modes[0].span,
+                       f"mark one: `mode {modes[0].name} initial {{`")
+        for extra in initial[1:]:
+            self.error(f"a second initial mode `{extra.name}`", extra.span,
+                       f"`{initial[0].name}` is already initial")
+        events = self.emitted()
+        consumed = set()
+        switched = set()
+        for md in modes:
+            seen = set()
+            for name in md.modules:
+                if name not in module_names:
+                    self.error(f"mode `{md.name}` switches on unknown module `{name}`",
+                               md.modules_span or md.span, did_you_mean(name, module_names))
+                elif name in seen:
+                    self.error(f"mode `{md.name}` names module `{name}` twice", md.modules_span or md.span)
+                seen.add(name)
+                switched.add(name)
+            for t in md.transitions:
+                if t.target not in names:
+                    self.error(f"unknown mode `{t.target}`", t.target_span or t.span,
+                               did_you_mean(t.target, list(names)))
+                self.transition_numbers(t)
+                if t.event is not None:
+                    consumed.add(t.event)
+                    if t.event not in events and t.event not in m.MISSION_EVENTS:
+                        known = list(events) + list(m.MISSION_EVENTS)
+                        self.error(f"no module emits the event `{t.event}`", t.span,
+                                   did_you_mean(t.event, known) or
+                                   f"modules emit {', '.join(events) or 'no events'}; the mission emits leg and complete")
+                if t.guard is not None:
+                    self.guard(t.guard)
+        for name, e in events.items():
+            if name not in consumed and not (self.spec.mission and self.spec.mission.advance_on == name):
+                self.warn(f"the event `{name}` is emitted but no mode or mission consumes it", e.span)
+        for mod in self.spec.modules:
+            if mod.name not in switched:
+                self.warn(f"no event mode switches on module `{mod.name}`", mod.span)
+
+    # ------------------------------------------------------------ arbiter, table, mission, properties
+    def arbitration(self):
+        a, sub = self.spec.arbiter, self.spec.subsumption
+        if a is not None and a.kind == "subsumption" and sub is None:
+            self.error("`arbiter subsumption` needs a `subsumption { ... }` priority list", a.span)
+        if sub is None:
+            return
+        module_names = [x.name for x in self.spec.modules]
+        seen = set()
+        for layer in sub.layers:
+            if layer.module not in module_names:
+                self.error(f"unknown module `{layer.module}` in the subsumption list", layer.span,
+                           did_you_mean(layer.module, module_names))
+            elif layer.module in seen:
+                self.error(f"module `{layer.module}` is listed twice in the subsumption list", layer.span)
+            seen.add(layer.module)
+            if layer.guard is not None:
+                self.guard(layer.guard)
+        for name in module_names:
+            if name not in seen:
+                self.error(f"the subsumption list leaves out module `{name}`", sub.span,
+                           "list every module once, highest priority first")
+
+    def table(self):
+        t = self.spec.table
+        if t is None:
+            self.error("the spec has no decision `table`", m.Span(self.spec.path, 1, 1, 1, 2),
+                       "Table 1 maps each direction and stride class to a command")
+            return
+        commands = [c.name for c in self.spec.robot.commands] if self.spec.robot else []
+        placed: dict[str, m.Span] = {}
+
+        def command(name, span):
+            if name not in commands and name != "Stop":
+                self.error(f"unknown command `{name}`", span, did_you_mean(name, commands))
+
+        for r in t.rows:
+            command(r.command, r.span)
+            if r.direction is not None and self.direction(r.direction, r.span):
+                if r.direction in placed:
+                    self.error(f"direction `{r.direction}` appears twice in the table", r.span)
+                placed[r.direction] = r.span
+        for f in t.fixed:
+            command(f.command, f.span)
+            if self.direction(f.direction, f.span):
+                if f.direction in placed:
+                    self.error(f"direction `{f.direction}` appears twice in the table", f.span)
+                placed[f.direction] = f.span
+        missing = [d for d in self.dirs if d not in placed]
+        if missing:
+            self.error(f"the table maps no command for {', '.join(missing)}", t.span,
+                       "give each direction a row, or a `fixed` mapping")
+        classes = [c.name for c in self.spec.robot.stride_classes] if self.spec.robot else []
+        shifted = set()
+        for s in t.shifts:
+            if s.stride_class not in classes:
+                self.error(f"unknown stride class `{s.stride_class}`", s.span, did_you_mean(s.stride_class, classes))
+            elif s.stride_class in shifted:
+                self.error(f"stride class `{s.stride_class}` is shifted twice", s.span)
+            shifted.add(s.stride_class)
+            rows = self.val(s.rows, s.span)
+            if rows is not None and abs(rows) >= max(1, len(t.rows)):
+                self.error(f"a shift of {rows} rows leaves the {len(t.rows)}-row table", s.span)
+        for c in classes:
+            if c not in shifted:
+                self.error(f"the table's `shift` says nothing for stride class `{c}`",
+                           t.shifts[0].span if t.shifts else t.span, f"add `{c} 0` if it keeps the row")
+
+    def mission(self):
+        mi = self.spec.mission
+        if mi is None:
+            return
+        for name, kind in ((mi.landmarks, "landmark"), (mi.compass, "compass")):
+            s = self.spec.sensor(name)
+            if s is None:
+                self.error(f"unknown sensor `{name}` in the mission", mi.span,
+                           did_you_mean(name, [x.name for x in self.spec.sensors]))
+            elif s.kind != kind:
+                self.error(f"the mission's `{name}` must be a {kind} sensor, not a {s.kind}", mi.span)
+        e = self.emitted().get(mi.advance_on)
+        if e is None:
+            self.error(f"the mission advances on `{mi.advance_on}`, which no module emits", mi.span,
+                       did_you_mean(mi.advance_on, list(self.emitted())))
+        elif e.payload is None:
+            self.error(f"the event `{mi.advance_on}` carries no landmark ID to end a leg with", e.span,
+                       f"emit it `with id(...)`")
+
+    def properties(self):
+        for p in self.spec.properties:
+            for d in p.directions:
+                self.direction(d, p.span)
+            if isinstance(p, m.NeverSelects) and p.each is not None:
+                s = self.level(p.each.select, p.each.level, p.span)
+                if s is not None and not s.guards:
+                    self.error(f"`{s.name}` guards no directions", p.span)
+            if isinstance(p, m.SelectsOnlyWhen):
+                self.guard(p.guard)
+
+
+def _ranges(values: list[int]) -> str:
+    runs, start, prev = [], values[0], values[0]
+    for v in values[1:] + [None]:
+        if v is not None and v == prev + 1:
+            prev = v
+            continue
+        runs.append(str(start) if start == prev else f"{start} .. {prev}")
+        if v is not None:
+            start = prev = v
+    return ", ".join(runs)
+
+
+def check(spec: m.Spec) -> list[Diagnostic]:
+    return _Checker(spec).run()

@@ -1,0 +1,112 @@
+"""The `pfc` command.
+
+Exit status: 0 success, 1 an input file is invalid (diagnostics printed), 2 a usage
+error (unknown option, unreadable file). Each subcommand imports what it needs
+when it runs, so `pfc check` does not pay for the simulator or the code generator.
+"""
+
+from __future__ import annotations
+
+import sys
+
+import click
+
+from . import __version__
+
+EXIT_INVALID = 1
+EXIT_USAGE = 2
+
+
+def _fail_usage(message: str):
+    click.echo(f"pfc: error: {message}", err=True)
+    sys.exit(EXIT_USAGE)
+
+
+def _load_checked(path: str, strict: bool = False):
+    """Load and check a spec; print its diagnostics. Returns (loaded, ok)."""
+    from .check import check_spec
+    from .diagnostics import render_all
+    from .lang.loader import load
+
+    loaded = load(path)
+    unreadable = [d for d in loaded.diagnostics if d.span is None]
+    if unreadable and loaded.spec is None and not loaded.sources:
+        _fail_usage(unreadable[0].message)
+    diagnostics = list(loaded.diagnostics)
+    if loaded.spec is not None and not diagnostics:
+        diagnostics = check_spec(loaded.spec)
+    if diagnostics:
+        click.echo(render_all(diagnostics, loaded.sources), err=True)
+    errors = sum(d.is_error or (strict and d.severity == "warning") for d in diagnostics)
+    return loaded, diagnostics, errors == 0
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(__version__, prog_name="pfc")
+def main():
+    """Write, check, simulate and deploy Potential Function robot controllers."""
+
+
+@main.command()
+@click.argument("specs", nargs=-1, required=True, type=click.Path(dir_okay=False))
+@click.option("--strict", is_flag=True, help="Treat warnings as errors.")
+def check(specs, strict):
+    """Parse and validate SPECS; print diagnostics, or one summary line per valid file."""
+    worst = 0
+    for path in specs:
+        loaded, diagnostics, ok = _load_checked(path, strict)
+        if not ok:
+            errors = sum(d.is_error for d in diagnostics)
+            warnings = len(diagnostics) - errors
+            click.echo(f"{path}: {errors} error(s), {warnings} warning(s)", err=True)
+            worst = EXIT_INVALID
+            continue
+        spec = loaded.spec
+        states = sum(len(x.states) for x in spec.modules)
+        transitions = sum(len(s.transitions) for x in spec.modules for s in x.states)
+        warnings = f", {len(diagnostics)} warning(s)" if diagnostics else ""
+        click.echo(f"{path}: ok: {len(spec.modules)} modules, {states} states, "
+                   f"{transitions} transitions, {len(spec.modes)} modes{warnings}")
+    sys.exit(worst)
+
+
+@main.command()
+@click.argument("files", nargs=-1, required=True, type=click.Path(dir_okay=False))
+@click.option("--check", "check_only", is_flag=True,
+              help="Change nothing; exit 1 if a file is not in canonical form.")
+def fmt(files, check_only):
+    """Rewrite FILES in canonical form (comments kept)."""
+    from .diagnostics import render_all
+    from .lang.loader import read_source
+    from .lang.parser import parse_text
+    from .lang.printer import print_spec
+
+    status = 0
+    for path in files:
+        text, problem = read_source(path)
+        if problem is not None:
+            if problem.span is None:
+                _fail_usage(problem.message)
+            click.echo(render_all([problem], {}), err=True)
+            status = EXIT_INVALID
+            continue
+        spec_file, diagnostics, comments = parse_text(text, path)
+        if spec_file is None:
+            click.echo(render_all(diagnostics, {path: text}), err=True)
+            status = EXIT_INVALID
+            continue
+        canonical = print_spec(spec_file, comments, text.lstrip("\ufeff").replace("\r\n", "\n"))
+        if canonical == text:
+            continue
+        if check_only:
+            click.echo(f"{path}: not in canonical form (run `pfc fmt {path}`)", err=True)
+            status = EXIT_INVALID
+        else:
+            from .util import write_atomic
+            write_atomic(path, canonical)
+            click.echo(f"formatted {path}")
+    sys.exit(status)
+
+
+if __name__ == "__main__":
+    main()
