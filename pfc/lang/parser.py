@@ -166,10 +166,20 @@ def _syntax_diagnostic(e: UnexpectedInput, text: str, path: str) -> Diagnostic:
                           m.Span(path, e.line, e.column, e.line, e.column + 1), hint)
     assert isinstance(e, UnexpectedToken)
     tok = e.token
+    unclosed = _unclosed_block(text, tok)
+    if unclosed is not None:
+        line, keyword, opened = unclosed
+        return Diagnostic(ERROR, f"`{keyword}` starts a new declaration, but the `{{` opened at line "
+                                 f"{opened} is not closed", m.Span(path, line, 1, line, len(keyword) + 1),
+                          f"add the missing `}}` before line {line}")
     block, previous = _context(e)
     role = _NAME_AFTER.get(previous or "") or _NAME_ROLE.get(block or "")
+    try:
+        acceptable = e.interactive_parser.accepts()   # exact, unlike LALR's merged `expected`
+    except Exception:   # lark may fail to replay a broken state; fall back to its estimate
+        acceptable = e.expected
     # `}` first: when it is expected, a missing brace is the likeliest mistake
-    expected = sorted({_describe(t, parser, role) for t in e.expected},
+    expected = sorted({_describe(t, parser, role) for t in acceptable},
                       key=lambda w: (w != "`}`", not w.startswith("a"), w))
     if len(expected) > 8:
         expected = expected[:8] + ["..."]
@@ -191,6 +201,38 @@ def _syntax_diagnostic(e: UnexpectedInput, text: str, path: str) -> Diagnostic:
         hint = "`initial` and `final` go after the state's name: `state Name initial {`"
     return Diagnostic(ERROR, f"unexpected `{shown[:40]}`: expected {words}",
                       m.Span(path, tok.line, tok.column, tok.line, end), hint)
+
+
+def _unclosed_block(text: str, tok: Token) -> tuple[int, str, int] | None:
+    """A top-level keyword at column 1 inside an open block before the error: a lost `}`."""
+    end = tok.start_pos if tok.type != "$END" and tok.start_pos is not None else len(text)
+    keyword = re.compile(r"(%s)\b" % "|".join(TOP_LEVEL))
+    opened: list[int] = []
+    line, i, at_line_start = 1, 0, True
+    while i < end:
+        ch = text[i]
+        if at_line_start and opened:
+            found = keyword.match(text, i)
+            if found:
+                return line, found.group(1), opened[-1]
+        at_line_start = False
+        if ch == "#":
+            nl = text.find("\n", i)
+            i = end if nl < 0 else nl
+            continue
+        if ch == '"':
+            close = text.find('"', i + 1)
+            i = end if close < 0 else close + 1
+            continue
+        if ch == "{":
+            opened.append(line)
+        elif ch == "}" and opened:
+            opened.pop()
+        elif ch == "\n":
+            line += 1
+            at_line_start = True
+        i += 1
+    return None
 
 
 def _end_position(text: str) -> tuple[int, int]:
