@@ -39,6 +39,8 @@ class _Checker:
         return n
 
     def direction(self, name, span, what="direction"):
+        if not self.dirs:          # no robot: that one error says it all
+            return False
         if name not in self.dirs:
             self.error(f"unknown {what} `{name}`", span,
                        did_you_mean(name, self.dirs) or (f"the directions are {', '.join(self.dirs)}" if self.dirs else None))
@@ -165,11 +167,15 @@ class _Checker:
             if a > b:
                 self.error(f"stride class `{c.name}` is empty: {a} .. {b}", c.span)
                 continue
+            clash = None
             for d in range(max(a, -span), min(b, span) + 1):
                 if d in owner:
-                    self.error(f"stride classes `{owner[d]}` and `{c.name}` both hold the difference {d}", c.span)
-                    break
-                owner[d] = c.name
+                    clash = clash or (owner[d], d)
+                else:
+                    owner[d] = c.name
+            if clash:
+                self.error(f"stride classes `{clash[0]}` and `{c.name}` both hold the difference {clash[1]}",
+                           c.span)
         missing = [d for d in range(-span, span + 1) if d not in owner]
         if missing and len(owner) > 0:
             self.error(f"no stride class holds the difference {_ranges(missing)}",

@@ -302,9 +302,11 @@ def _weave(lines: list[_Line], comments: list, src: list[str]) -> str:
     # each trailing comment goes to the last printed line from its source line or before
     attach: dict[int, list[str]] = {}
     for line, texts in sorted(trailing.items()):
+        # a comment after a lone `}` stays on the brace; any other stays with the code
+        on_brace = src[line - 1].split("#", 1)[0].strip().strip("}") == ""
         best = None
         for i, ln in enumerate(lines):
-            if ln.src is not None and ln.src <= line:
+            if ln.src is not None and ln.src <= line and ln.closing == on_brace:
                 best = i
         if best is None:
             full.extend((line, t) for t in texts)

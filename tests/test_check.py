@@ -1,0 +1,154 @@
+"""Semantic checks: each defect gets its own message at its own position; valid specs pass."""
+
+import pytest
+
+from conftest import EXAMPLES, MINI, diagnose, errors, write
+
+
+def edit(old, new, text=MINI):
+    assert old in text, old
+    return text.replace(old, new, 1)
+
+
+def line_of(text, needle):
+    return text.splitlines().index(next(l for l in text.splitlines() if needle in l)) + 1
+
+
+def test_mini_is_valid(tmp_path):
+    assert diagnose(tmp_path, MINI) == []
+
+
+@pytest.mark.parametrize("path", [p for p in EXAMPLES if "common" not in p.parts], ids=lambda p: p.name)
+def test_example_specs_have_no_errors_or_warnings(path):
+    from pfc.check import check_spec
+    from pfc.lang.loader import load
+    loaded = load(str(path))
+    assert loaded.diagnostics == []
+    assert check_spec(loaded.spec) == []
+
+
+# (id, old text, new text, needle on the line, column, message, hint)
+CASES = [
+    ("misspelt-state", "-> Clear when", "-> Claer when", "-> Claer", 12,
+     "module `Avoid` has no state `Claer`", "did you mean `Clear`?"),
+    ("out-of-range-potential", "L 4, R 3", "L 14, R 3", "L 14", 9,
+     "potential 14 is outside the declared range -10 .. 10", None),
+    ("missing-initial", "state Clear initial {", "state Clear {", "module Avoid", 1,
+     "module `Avoid` has no initial state", "mark one: `state Clear initial {`"),
+    ("two-initials", "state Blocked {", "state Blocked initial {", "state Blocked", 5,
+     "module `Avoid` has a second initial state `Blocked`", "`Clear` is already initial"),
+    ("unknown-level", "dist[1] >= far", "dist[1] >= fra", "dist[1] >= fra", 23,
+     "unknown level `fra` of distance sensor `dist`", "did you mean `far`?"),
+    ("unknown-direction", "L 4, R 3", "LL 4, R 3", "LL 4", 9,
+     "unknown direction `LL`", "did you mean `L`?"),
+    ("incomplete-vector", "L 4, R 3, F -5, B -10", "L 4, R 3, F -5", "state Blocked", 5,
+     "state `Blocked` gives no value for B", "give each direction a value, or add `else N`"),
+    ("unknown-constant", "F GO,", "F G0,", "F G0", 11, "unknown constant `G0`", "did you mean `GO`?"),
+    ("unknown-sensor-in-guard", "dist[1] <= near", "dst[1] <= near", "dst[1]", 25,
+     "unknown sensor or group `dst`", "did you mean `dist`?"),
+    ("index-out-of-range", "dist[1] <= near", "dist[3] <= near", "dist[3]", 25,
+     "index [3] is out of range: `dist` has elements 0 .. 2", None),
+    ("many-elements-without-quantifier", "dist[1] <= near", "dist <= near", "-> Blocked", 25,
+     "`dist` has 3 elements: compare one element, or say `any`, `all` or `no`", "e.g. `any dist <= near`"),
+    ("unknown-command", "F Forward", "F Froward", "F Froward", 5,
+     "unknown command `Froward`", "did you mean `Forward`?"),
+    ("table-misses-direction", "    fixed B Back\n", "", "table {", 1,
+     "the table maps no command for B", "give each direction a row, or a `fixed` mapping"),
+    ("shift-misses-class", "shift rightward 1, equal 0, leftward -1", "shift rightward 1, equal 0",
+     "shift rightward", 11, "the table's `shift` says nothing for stride class `leftward`",
+     "add `leftward 0` if it keeps the row"),
+    ("stride-class-gap", "equal 0,", "equal 1,", "rightward ..", 9,
+     "no stride class holds the difference 0", "left - right lies in -3 .. 3: the classes must cover it all"),
+    ("stride-class-overlap", "leftward 1 ..", "leftward 0 ..", "leftward 0", 9,
+     "stride classes `equal` and `leftward` both hold the difference 0", None),
+    ("unordered-thresholds", "near < 20, mid < 40", "near < 40, mid < 20", "levels", 25,
+     "level thresholds must increase: 20 after 40", None),
+    ("mode-unknown-module", "on Avoid", "on Avoid, Compas", "on Avoid, Compas", 5,
+     "mode `Run` switches on unknown module `Compas`", None),
+    ("mode-unknown-event", "    on Avoid\n", "    on Avoid\n    -> Run on goal\n", "-> Run on goal", 5,
+     "no module emits the event `goal`", "modules emit no events; the mission emits leg and complete"),
+    ("guard-reads-unused-sensor", "dist[1] >= far", "heading >= far", "heading >= far", 23,
+     "`heading` reads sensor `heading`, which this module does not use", "add it to `uses`, or read only dist"),
+    ("only-to-violated", "    }\n}\n\nmode", "    }\n    assert Blocked only -> Blocked\n}\n\nmode",
+     "-> Clear when dist[1] >= far", 12,
+     "state `Blocked` goes to `Clear`, but the module asserts `Blocked` only -> Blocked", None),
+    ("duplicate-state", "state Blocked {", "state Clear {", "state Clear {", 5,
+     "state `Clear` is declared twice in module `Avoid`", None),
+]
+
+
+@pytest.mark.parametrize("case", CASES, ids=lambda c: c[0])
+def test_defect_is_reported_at_its_position(tmp_path, case):
+    _, old, new, needle, col, message, hint = case
+    text = edit(old, new)
+    if case[0] == "guard-reads-unused-sensor":
+        text = edit("sensor dist: distance[3] cm {", "sensor heading: compass deg\nsensor dist: distance[3] cm {", text)
+    got = [(line, c, msg, h) for _, line, c, msg, h in errors(tmp_path, text)]
+    assert (line_of(text, needle), col, message, hint) in got, got
+
+
+def test_compass_compared_with_a_level(tmp_path):
+    text = edit("sensor dist: distance[3] cm {", "sensor heading: compass deg\nsensor dist: distance[3] cm {")
+    text = edit("module Avoid uses dist {", "module Avoid uses dist, heading {", text)
+    text = edit("dist[1] >= far", "heading >= far", text)
+    [(_, line, col, msg, hint)] = errors(tmp_path, text)
+    assert (line, col) == (line_of(text, "heading >= far"), 23)
+    assert msg == "`heading` is a compass: it has no levels to compare"
+    assert hint == "compare distance sensors and landmark receivers; a compass feeds `bearing()`"
+
+
+def test_subsumption_must_name_every_module(tmp_path):
+    text = edit("arbiter potential", "arbiter subsumption\nsubsumption {\n    Avoid\n    Avoid\n}")
+    got = [(line, msg) for _, line, _, msg, _ in errors(tmp_path, text)]
+    assert (line_of(text, "subsumption {") + 2, "module `Avoid` is listed twice in the subsumption list") in got
+    text = edit("arbiter potential", "arbiter subsumption")
+    assert [m for *_, m, _ in errors(tmp_path, text)] == [
+        "`arbiter subsumption` needs a `subsumption { ... }` priority list"]
+
+
+def test_all_semantic_errors_come_out_in_one_run(tmp_path):
+    text = edit("-> Clear when", "-> Claer when")
+    text = edit("L 4, R 3", "L 14, R 3", text)
+    text = edit("F Forward", "F Froward", text)
+    got = errors(tmp_path, text)
+    assert len(got) == 3
+    assert [d[1] for d in got] == sorted(d[1] for d in got)       # in source order
+
+
+def test_warning_for_a_module_no_mode_switches_on(tmp_path):
+    text = edit("mode Run initial {", "module Idle uses dist { else 0 }\n\nmode Run initial {")
+    [(sev, line, col, msg, _)] = diagnose(tmp_path, text)
+    assert (sev, msg) == ("warning", "no event mode switches on module `Idle`")
+    assert line == line_of(text, "module Idle")
+
+
+def test_missing_robot_and_table(tmp_path):
+    got = [m for *_, m, _ in errors(tmp_path, "const A = 1\n")]
+    assert got == ["the spec declares no `robot`", "the spec has no decision `table`"]
+
+
+# ---------------------------------------------------------------- imports
+
+
+def test_import_merges_definitions(tmp_path):
+    shared, rest = MINI.split("module Avoid", 1)
+    write(tmp_path, shared, "lib/frame.pf")
+    assert diagnose(tmp_path, 'import "lib/frame.pf"\n\nmodule Avoid' + rest) == []
+
+
+def test_import_of_a_missing_file(tmp_path):
+    [(_, line, col, msg, _)] = errors(tmp_path, 'const A = 1\nimport "nope.pf"\n')
+    assert (line, col) == (2, 1) and msg == f"cannot import {tmp_path}/nope.pf: no such file"
+
+
+def test_import_cycle(tmp_path):
+    write(tmp_path, 'import "spec.pf"\n', "other.pf")
+    got = errors(tmp_path, 'import "other.pf"\n' + MINI)
+    assert any(m.startswith("import cycle: ") and m.endswith("spec.pf") for *_, m, _ in got), got
+
+
+def test_name_declared_in_two_files(tmp_path):
+    write(tmp_path, "const GO = 5\n", "consts.pf")
+    [(_, line, _, msg, hint)] = errors(tmp_path, 'import "consts.pf"\n' + MINI)
+    assert (line, msg) == (1, "`GO` is declared twice")     # in consts.pf
+    assert hint == f"the first is at {tmp_path}/spec.pf:2"

@@ -1,0 +1,184 @@
+"""The canonical printer: parse → print → parse gives an equal model; `pfc fmt` is idempotent."""
+
+import random
+import re
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from pfc import model as m
+from pfc.lang.parser import parse_text
+from pfc.lang.printer import print_spec
+
+from conftest import EXAMPLES
+
+KEYWORDS = set(re.findall(r'"([a-z_]+)"', open(
+    __import__("pfc.lang", fromlist=["x"]).__path__[0] + "/pf.lark").read()))
+
+names = st.from_regex(r"[A-Za-z][A-Za-z0-9_]{0,6}", fullmatch=True).filter(lambda s: s not in KEYWORDS)
+ints = st.integers(-1000, 1000)
+nums = st.one_of(ints, names.map(m.ConstRef))
+maybe = lambda s: st.one_of(st.none(), s)
+ops = st.sampled_from(["==", "!=", "<=", ">=", "<", ">"])
+
+
+@st.composite
+def selects(draw):
+    lo = draw(maybe(nums))
+    hi = draw(maybe(nums)) if lo is not None else None
+    return m.Select(draw(names), lo, hi)
+
+
+atoms = st.one_of(
+    st.builds(m.Compare, selects(), ops, names),
+    st.builds(m.Quantified, st.sampled_from(["any", "all", "no"]), selects(), ops, names),
+    st.builds(m.Counted, selects(), ops, names, ops, nums),
+    st.builds(m.InState, names, names),
+    st.builds(m.Truth, st.booleans()),
+)
+guards = st.recursive(atoms, lambda inner: st.one_of(
+    st.builds(m.Not, inner),
+    st.lists(inner, min_size=2, max_size=3).map(lambda xs: m.And(tuple(xs))),
+    st.lists(inner, min_size=2, max_size=3).map(lambda xs: m.Or(tuple(xs))),
+), max_leaves=6)
+
+entries = st.one_of(
+    st.builds(m.DirValue, names, nums), st.builds(m.Default, nums), st.builds(m.Peak, names, nums),
+    st.builds(m.Within, nums, nums), st.builds(m.Each, selects(), ops, names, nums),
+)
+tuples = lambda s, lo=0, hi=4: st.lists(s, min_size=lo, max_size=hi).map(tuple)
+
+
+@st.composite
+def transitions(draw, events=True):
+    event = draw(maybe(names)) if events else None
+    guard = draw(guards if event is None else maybe(guards))
+    return m.Transition(draw(names), event, guard, draw(maybe(nums)), draw(maybe(nums)))
+
+
+states = st.builds(m.State, names, st.booleans(), st.booleans(), tuples(entries),
+                   tuples(transitions()), tuples(st.builds(m.Emit, names, maybe(names), maybe(nums))))
+
+
+@st.composite
+def modules(draw):
+    name = draw(names)
+    if draw(st.booleans()):
+        only = m.State(name, True, False, draw(tuples(entries, 1)), (), ())
+        return m.Module(name, draw(tuples(names, 1, 3)), draw(tuples(entries)), (only,), (), True)
+    return m.Module(name, draw(tuples(names, 1, 3)), draw(tuples(entries)), draw(tuples(states, 1, 3)),
+                    draw(tuples(st.builds(m.OnlyTo, names, tuples(names, 1, 3)))), False)
+
+
+@st.composite
+def intervals(draw):
+    kind = draw(st.sampled_from(["point", "closed", "from", "upto"]))
+    a, b = draw(nums), draw(nums)
+    return {"point": m.Interval(a, a), "closed": m.Interval(a, b),
+            "from": m.Interval(a, None), "upto": m.Interval(None, b)}[kind]
+
+
+gaits = st.one_of(
+    st.builds(m.Gait, st.just("crawl"), st.sampled_from(["forward", "backward"]), st.none()),
+    st.builds(m.Gait, st.just("rotate"), st.sampled_from(["left", "right"]), nums),
+    st.just(m.Gait("stop", None, None)),
+)
+commands = st.builds(m.Command, names, maybe(gaits), tuples(st.builds(
+    m.StrideEffect, st.sampled_from(["left", "right"]), st.sampled_from(["+", "="]), nums), 0, 2))
+
+
+@st.composite
+def robots(draw):
+    stride = draw(maybe(st.tuples(nums, nums)))
+    return m.Robot(draw(names), draw(tuples(st.builds(m.Direction, names, nums))),
+                   draw(maybe(st.tuples(nums, nums))), stride,
+                   draw(st.tuples(nums, nums)) if stride else None,
+                   draw(maybe(st.tuples(nums, st.sampled_from(["ms", "s"])))),
+                   draw(tuples(st.builds(m.StrideClass, names, intervals()))), draw(tuples(commands)))
+
+
+@st.composite
+def sensors(draw):
+    kind = draw(st.sampled_from(["distance", "compass", "landmark"]))
+    mounts = draw(tuples(nums))
+    guards_ = draw(tuples(names))
+    levels = draw(tuples(st.builds(m.Level, names, maybe(nums))))
+    rng = draw(maybe(st.tuples(nums, nums)))
+    return m.Sensor(draw(names), kind, draw(maybe(nums)), draw(maybe(names)), mounts, guards_, levels,
+                    rng, draw(maybe(nums)))
+
+
+@st.composite
+def tables(draw):
+    return m.Table(draw(tuples(st.builds(m.Row, maybe(names), names), 1, 5)),
+                   draw(tuples(st.builds(m.Shift, names, nums), 1, 3)),
+                   draw(tuples(st.builds(m.Fixed, names, names))))
+
+
+items = st.one_of(
+    st.builds(m.Import, st.from_regex(r'[a-z/._]{1,12}', fullmatch=True)),
+    st.builds(m.Const, names, ints), robots(), sensors(), st.builds(m.Group, names, selects()),
+    modules(),
+    st.builds(m.Mode, names, st.booleans(), st.booleans(), tuples(names), tuples(transitions())),
+    st.builds(m.Arbiter, st.sampled_from(["potential", "subsumption"])),
+    st.builds(m.Subsumption, tuples(st.builds(m.Layer, names, maybe(guards)), 1, 3)),
+    tables(), st.builds(m.Mission, names, names, names),
+    st.builds(m.NeverSelects, tuples(names, 1, 3), st.none()),
+    st.builds(lambda s, o, lv: m.NeverSelects((), m.Each(s, o, lv, 0)), selects(), ops, names),
+    st.builds(m.SelectsOnlyWhen, tuples(names, 1, 3), guards),
+)
+
+
+def reparse(text):
+    spec_file, diagnostics, comments = parse_text(text, "t.pf")
+    assert diagnostics == [], (text, [d.render(text) for d in diagnostics])
+    return spec_file, comments
+
+
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(tuples(items, 1, 6))
+def test_print_then_parse_gives_the_same_model(generated):
+    original = m.SpecFile("t.pf", generated)
+    text = print_spec(original)
+    again, _ = reparse(text)
+    assert again == original, text
+    assert print_spec(again, (), text) == text
+
+
+@pytest.mark.parametrize("path", EXAMPLES, ids=lambda p: p.name)
+def test_examples_are_canonical_and_round_trip(path):
+    text = path.read_text()
+    spec_file, comments = reparse(text)
+    assert print_spec(spec_file, comments, text) == text, "run `pfc fmt` on it"
+    again, _ = reparse(text)
+    assert again == spec_file
+
+
+def _scramble(text: str, rnd: random.Random) -> str:
+    """The same spec laid out differently: other indentation and spacing, comments untouched."""
+    out = []
+    for line in text.split("\n"):
+        code, hash_, comment = line.partition("#")
+        code = " " * rnd.randint(0, 9) + re.sub(r"(?<=\S) +(?=\S)", lambda _: " " * rnd.randint(1, 3),
+                                                 code.strip())
+        out.append(code + ("  " + hash_ + comment if hash_ else ""))
+    return "\n".join(out)
+
+
+@pytest.mark.parametrize("path", EXAMPLES, ids=lambda p: p.name)
+@pytest.mark.parametrize("seed", range(5))
+def test_fmt_restores_canonical_layout_and_keeps_every_comment(path, seed):
+    canonical = path.read_text()
+    scrambled = _scramble(canonical, random.Random(seed))
+    spec_file, comments = reparse(scrambled)
+    formatted = print_spec(spec_file, comments, scrambled)
+    assert formatted == canonical
+    assert sorted(c for *_, c in comments) == sorted(re.findall(r"#[^\n]*", canonical))
+
+
+def test_comments_inside_blocks_keep_their_place():
+    text = ("robot r {\n    # frame\n    directions { F 0 }    # one\n    stride_diff {\n"
+            "        neg .. -1,\n        pos 0 ..    # last\n    }\n}\n")
+    spec_file, comments = reparse(text)
+    assert print_spec(spec_file, comments, text) == text
