@@ -1,0 +1,140 @@
+"""The `pfc` console script end to end: exit codes, output, and no tracebacks on bad input."""
+
+import random
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from conftest import EXAMPLES, MINI, ROOT, run_pfc, write
+
+
+def test_check_the_paper_spec():
+    r = run_pfc("check", "specs/quadruped.pf")
+    assert r.returncode == 0, r.stderr
+    assert r.stdout == "specs/quadruped.pf: ok: 3 modules, 9 states, 17 transitions, 3 modes\n"
+    assert r.stderr == ""
+
+
+def test_check_several_files_one_line_each():
+    files = [str(p.relative_to(ROOT)) for p in EXAMPLES if "common" not in p.parts]
+    r = run_pfc("check", *files)
+    assert r.returncode == 0, r.stderr
+    assert [line.split(":")[0] for line in r.stdout.splitlines()] == files
+
+
+def test_invalid_spec_exits_1_with_positioned_diagnostics(tmp_path):
+    path = write(tmp_path, MINI.replace("-> Clear when", "-> Claer when").replace("L 4,", "L 40,"))
+    r = run_pfc("check", path)
+    assert r.returncode == 1
+    lines = r.stderr.splitlines()
+    assert lines[0] == f"{path}:32:9: error: potential 40 is outside the declared range -10 .. 10"
+    assert lines[1] == "          L 40, R 3, F -5, B -10"
+    assert lines[2] == "          ^~~~"
+    assert f"{path}:33:12: error: module `Avoid` has no state `Claer`" in lines
+    assert "  hint: did you mean `Clear`?" in lines
+    assert lines[-1] == f"{path}: 2 error(s), 0 warning(s)"
+    assert "Traceback" not in r.stderr
+
+
+def test_usage_errors_exit_2(tmp_path):
+    assert run_pfc("check").returncode == 2
+    assert run_pfc("check", "--no-such-flag", "x.pf").returncode == 2
+    r = run_pfc("check", str(tmp_path / "missing.pf"))
+    assert r.returncode == 2 and "no such file" in r.stderr
+
+
+def test_strict_makes_warnings_errors(tmp_path):
+    path = write(tmp_path, MINI.replace("mode Run initial {", "module Idle uses dist { else 0 }\n\nmode Run initial {"))
+    assert run_pfc("check", path).returncode == 0
+    r = run_pfc("check", "--strict", path)
+    assert r.returncode == 1 and "warning: no event mode switches on module `Idle`" in r.stderr
+
+
+def test_fmt_check_passes_on_every_example():
+    r = run_pfc("fmt", "--check", *[str(p.relative_to(ROOT)) for p in EXAMPLES])
+    assert r.returncode == 0, r.stderr
+
+
+def test_fmt_rewrites_in_place_and_is_idempotent(tmp_path):
+    messy = MINI.replace("    potential -10 .. 10", "potential   -10..10  # range").replace("F GO, B -10", "F GO B -10")
+    path = write(tmp_path, messy)
+    r = run_pfc("fmt", "--check", path)
+    assert r.returncode == 1 and "not in canonical form" in r.stderr
+    assert open(path).read() == messy                          # --check changes nothing
+    assert run_pfc("fmt", path).returncode == 0
+    once = open(path).read()
+    assert "    potential -10 .. 10    # range\n" in once and "F GO, B -10" in once
+    assert run_pfc("fmt", path).stdout == ""                   # nothing left to change
+    assert open(path).read() == once
+    assert run_pfc("fmt", "--check", path).returncode == 0
+
+
+def test_fmt_refuses_a_broken_file_and_leaves_it_alone(tmp_path):
+    path = write(tmp_path, MINI[:200])
+    r = run_pfc("fmt", path)
+    assert r.returncode == 1 and "error: unexpected end of file" in r.stderr
+    assert open(path).read() == MINI[:200]
+
+
+def test_garbage_through_the_console_script(tmp_path):
+    for i, data in enumerate([b"\x00\xff\xfe garbage", b"robot {{{{", b"}" * 50, "\u202e\u2066robot".encode()]):
+        path = tmp_path / f"g{i}.pf"
+        path.write_bytes(data)
+        r = run_pfc("check", str(path))
+        assert r.returncode == 1, r.stderr
+        assert "Traceback" not in r.stderr and f"{path}:1:" in r.stderr
+
+
+# ---------------------------------------------------------------- no input gives a traceback
+
+def _diagnose_text(tmp_path, text):
+    from pfc.check import check_spec
+    from pfc.lang.loader import load
+    path = write(tmp_path, text, "fuzz.pf")
+    loaded = load(path)
+    ds = list(loaded.diagnostics)
+    if loaded.spec is not None and not ds:
+        ds = check_spec(loaded.spec)
+    lines = text.count("\n") + 1
+    for d in ds:
+        if d.span is not None:
+            assert 1 <= d.span.line <= lines and d.span.column >= 1
+        d.render(loaded.sources.get(path))
+    return ds
+
+
+@pytest.mark.parametrize("path", EXAMPLES, ids=lambda p: p.name)
+def test_every_truncation_of_an_example_is_handled(tmp_path, path):
+    text = path.read_text()
+    for cut in range(0, len(text), 37):
+        _diagnose_text(tmp_path, text[:cut])
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.data())
+def test_token_mutations_of_the_paper_spec_are_handled(tmp_path_factory, data):
+    text = (ROOT / "specs/quadruped.pf").read_text()
+    words = text.split(" ")
+    for _ in range(data.draw(st.integers(1, 4))):
+        i = data.draw(st.integers(0, len(words) - 1))
+        action = data.draw(st.sampled_from(["delete", "duplicate", "swap", "number", "unicode"]))
+        if action == "delete":
+            words.pop(i)
+        elif action == "duplicate":
+            words.insert(i, words[i])
+        elif action == "swap":
+            j = data.draw(st.integers(0, len(words) - 1))
+            words[i], words[j] = words[j], words[i]
+        elif action == "number":
+            words[i] = str(data.draw(st.sampled_from([10 ** 30, -10 ** 30, 0, -1, 99999])))
+        else:
+            words[i] = data.draw(st.text(min_size=1, max_size=3))
+    _diagnose_text(tmp_path_factory.mktemp("fuzz"), " ".join(words))
+
+
+def test_huge_values_are_rejected_not_looped_over(tmp_path):
+    text = MINI.replace("distance[3]", "distance[100000000000000000000]").replace("stride 1 .. 4", "stride 1 .. 1000000000000")
+    msgs = [d.message for d in _diagnose_text(tmp_path, text)]
+    assert "sensor `dist` has 100000000000000000000 elements; 1 .. 64 are allowed" in msgs
+    assert "1000000000000 stride levels are too many (at most 101)" in msgs
