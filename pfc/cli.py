@@ -108,5 +108,47 @@ def fmt(files, check_only):
     sys.exit(status)
 
 
+@main.command()
+@click.argument("spec", type=click.Path(dir_okay=False))
+@click.option("--module", "only", metavar="NAME", help="One module's diagram (`modes`: the mode machine).")
+@click.option("-f", "--format", "fmt", type=click.Choice(["dot", "mermaid", "svg", "png"]),
+              default=None, help="Output format (default: from -o's suffix, else dot).")
+@click.option("-o", "--output", type=click.Path(dir_okay=False), help="Write here instead of stdout.")
+def graph(spec, only, fmt, output):
+    """Draw the state diagram of each module and of the mode machine."""
+    from . import diagram
+
+    loaded, _, ok = _load_checked(spec)
+    if not ok:
+        sys.exit(EXIT_INVALID)
+    names = [x.name for x in loaded.spec.modules] + ([diagram.MODES] if loaded.spec.modes else [])
+    if only is not None and only not in names:
+        from .diagnostics import did_you_mean
+        hint = did_you_mean(only, names)
+        _fail_usage(f"no module `{only}` in {spec}" + (f" ({hint})" if hint else f"; choose from {', '.join(names)}"))
+    if fmt is None:
+        suffix = output.rsplit(".", 1)[-1].lower() if output and "." in output else "dot"
+        fmt = {"mmd": "mermaid", "gv": "dot"}.get(suffix, suffix)
+        if fmt not in ("dot", "mermaid", "svg", "png"):
+            _fail_usage(f"cannot tell the format from `{output}`: give -f dot|mermaid|svg|png")
+    if fmt == "mermaid":
+        data = diagram.to_mermaid(loaded.spec, only).encode()
+    else:
+        data = diagram.to_dot(loaded.spec, only).encode()
+        if fmt in ("svg", "png"):
+            try:
+                data = diagram.render(data.decode(), fmt)
+            except diagram.DotMissing as e:
+                _fail_usage(str(e))
+    if output is None:
+        if fmt == "png":
+            _fail_usage("PNG is binary: give -o FILE")
+        sys.stdout.write(data.decode())
+    else:
+        from .util import write_bytes_atomic
+        write_bytes_atomic(output, data)
+        click.echo(f"wrote {output}")
+
+
 if __name__ == "__main__":
     main()

@@ -7,12 +7,16 @@ import tempfile
 
 
 def write_atomic(path: str, text: str) -> None:
-    """Write a file so that a crash leaves either the old or the new content, never half."""
+    """Write a text file so that a crash leaves either the old or the new content, never half."""
+    write_bytes_atomic(path, text.encode("utf-8"))
+
+
+def write_bytes_atomic(path: str, data: bytes) -> None:
     folder = os.path.dirname(os.path.abspath(path))
     fd, tmp = tempfile.mkstemp(prefix=".pfc-", dir=folder)
     try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as f:
-            f.write(text)
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
             f.flush()
             os.fsync(f.fileno())
         if os.path.exists(path):

@@ -152,3 +152,53 @@ def test_name_declared_in_two_files(tmp_path):
     [(_, line, _, msg, hint)] = errors(tmp_path, 'import "consts.pf"\n' + MINI)
     assert (line, msg) == (1, "`GO` is declared twice")     # in consts.pf
     assert hint == f"the first is at {tmp_path}/spec.pf:2"
+
+
+# ---------------------------------------------------------------- graph checks (networkx)
+
+EXTRA_STATES = """    state Lost {
+        else 0
+        -> Found when dist[1] <= near
+    }
+    state Found {
+        else 0
+        -> Lost when dist[1] >= far
+    }
+"""
+
+
+def with_states(extra, blocked_exit="-> Clear when dist[1] >= far"):
+    text = edit("        " + "-> Clear when dist[1] >= far\n    }\n", "        " + blocked_exit + "\n    }\n" + extra)
+    return text
+
+
+def test_unreachable_state(tmp_path):
+    text = edit("    state Blocked {", "    state Spare {\n        else 0\n        -> Clear when true\n    }\n    state Blocked {")
+    [(sev, line, col, msg, hint)] = diagnose(tmp_path, text)
+    assert (sev, line, col) == ("error", line_of(text, "state Spare"), 5)
+    assert msg == "state `Spare` of module `Avoid` can never be reached from `Clear`"
+
+
+def test_trap_of_two_states(tmp_path):
+    text = with_states(EXTRA_STATES, "-> Lost when dist[0] <= near")
+    got = diagnose(tmp_path, text)
+    assert [(d[1], d[3]) for d in got] == [
+        (line_of(text, "state Lost"), "states `Lost`, `Found` of module `Avoid` form a trap with no way back to `Clear`")]
+
+
+def test_dead_state_and_final_exemption(tmp_path):
+    dead = "    state Halt {\n        else -1\n    }\n"
+    text = with_states(dead, "-> Halt when dist[0] <= near")
+    [(_, line, _, msg, hint)] = diagnose(tmp_path, text)
+    assert (line, msg) == (line_of(text, "state Halt"), "state `Halt` of module `Avoid` has no way back to `Clear`")
+    assert hint == "add a transition out, or mark it `final` if the robot is meant to stay"
+    assert diagnose(tmp_path, text.replace("state Halt {", "state Halt final {")) == []
+
+
+def test_mode_machine_trap(tmp_path):
+    text = edit("mode Run initial {\n    on Avoid\n}",
+                "mode Run initial {\n    on Avoid\n    -> Rest when dist[1] <= near\n}\nmode Rest {\n    on Avoid\n}")
+    [(_, line, _, msg, _)] = diagnose(tmp_path, text)
+    assert (line, msg) == (line_of(text, "mode Rest"), "mode `Rest` of the event modes has no way back to `Run`")
+    text = edit("mode Rest {", "mode Rest final {", text)
+    assert diagnose(tmp_path, text) == []
