@@ -87,6 +87,13 @@ def test_defect_is_reported_at_its_position(tmp_path, case):
     assert (line_of(text, needle), col, message, hint) in got, got
 
 
+def test_a_broken_group_is_reported_once_at_the_group(tmp_path):
+    text = edit("module Avoid", "group front = dist[0..1]\ngroup inner = front[0]\n\nmodule Avoid")
+    text = edit("dist[1] <= near", "any inner <= near", text)
+    [(_, line, col, msg, _)] = errors(tmp_path, text)
+    assert (line, col, msg) == (line_of(text, "group inner"), 15, "`front` is a group; a group selects from a sensor")
+
+
 def test_compass_compared_with_a_level(tmp_path):
     text = edit("sensor dist: distance[3] cm {", "sensor heading: compass deg\nsensor dist: distance[3] cm {")
     text = edit("module Avoid uses dist {", "module Avoid uses dist, heading {", text)

@@ -275,6 +275,8 @@ class _Checker:
             self.error(f"`{sel.name}` is a group; a group selects from a sensor", sel.span)
             return None
         s = self.resolve(sel)
+        if s is None and g is not None:
+            return None              # the group itself is wrong, and was reported at the group
         if s is None:
             names = [x.name for x in self.spec.sensors] + ([x.name for x in self.spec.groups] if allow_group else [])
             self.error(f"unknown sensor or group `{sel.name}`", sel.span, did_you_mean(sel.name, names))
