@@ -78,7 +78,7 @@ def fmt(files, check_only):
     """Rewrite FILES in canonical form (comments kept)."""
     from .diagnostics import render_all
     from .lang.loader import read_source
-    from .lang.parser import parse_text
+    from .lang.parser import normalise, parse_text
     from .lang.printer import print_spec
 
     status = 0
@@ -95,7 +95,7 @@ def fmt(files, check_only):
             click.echo(render_all(diagnostics, {path: text}), err=True)
             status = EXIT_INVALID
             continue
-        canonical = print_spec(spec_file, comments, text.lstrip("\ufeff").replace("\r\n", "\n"))
+        canonical = print_spec(spec_file, comments, normalise(text))
         if canonical == text:
             continue
         if check_only:

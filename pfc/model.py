@@ -462,11 +462,6 @@ class Spec:
     def mode(self, name: str) -> Mode | None:
         return next((m for m in self.modes if m.name == name), None)
 
-    def command(self, name: str) -> Command | None:
-        if self.robot is None:
-            return None
-        return next((c for c in self.robot.commands if c.name == name), None)
-
     @property
     def direction_names(self) -> tuple[str, ...]:
         return tuple(d.name for d in self.robot.directions) if self.robot else ()

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 
 from .. import model as m
 from ..diagnostics import ERROR, Diagnostic
-from .parser import parse_text
+from .parser import normalise, parse_text
 
 
 @dataclass
@@ -21,10 +21,6 @@ class Loaded:
     diagnostics: list[Diagnostic]
     sources: dict[str, str] = field(default_factory=dict)
     comments: dict[str, list] = field(default_factory=dict)
-
-    @property
-    def ok(self) -> bool:
-        return self.spec is not None and not any(d.is_error for d in self.diagnostics)
 
 
 def read_source(path: str) -> tuple[str | None, Diagnostic | None]:
@@ -74,7 +70,7 @@ def _load_file(path: str, loaded: Loaded, files: list[m.SpecFile], stack: list[s
             problem = Diagnostic(ERROR, f"cannot import {path}: {problem.message.split(': ', 1)[-1]}", at)
         loaded.diagnostics.append(problem)
         return
-    loaded.sources[path] = text.lstrip("\ufeff").replace("\r\n", "\n")
+    loaded.sources[path] = normalise(text)     # what the columns of diagnostics count in
     spec_file, diagnostics, comments = parse_text(text, path)
     loaded.diagnostics.extend(diagnostics)
     loaded.comments[path] = comments

@@ -30,13 +30,15 @@ _COMMENTS: list[Token] = []   # filled by the lexer during one parse, for `pfc f
 @functools.lru_cache(maxsize=1)
 def grammar() -> Lark:
     text = resources.files("pfc.lang").joinpath("pf.lark").read_text(encoding="utf-8")
+    # cache=True keeps lark's LALR tables in the temp folder, keyed by the grammar's hash:
+    # building them costs more than checking a whole spec.
     return Lark(text, parser="lalr", propagate_positions=True, maybe_placeholders=False,
-                lexer_callbacks={"COMMENT": _COMMENTS.append})
+                lexer_callbacks={"COMMENT": _COMMENTS.append}, cache=True)
 
 
 def parse_text(text: str, path: str) -> tuple[m.SpecFile | None, list[Diagnostic], list[tuple[int, int, str]]]:
     """Parse one file: its declarations, its syntax errors, and its comments."""
-    text = _normalise(text)
+    text = normalise(text)
     diagnostics: list[Diagnostic] = []
     work = text
     tree = None
@@ -61,7 +63,7 @@ def parse_text(text: str, path: str) -> tuple[m.SpecFile | None, list[Diagnostic
     return m.SpecFile(path=path, items=tuple(items)), [], comments
 
 
-def _normalise(text: str) -> str:
+def normalise(text: str) -> str:
     """Accept a BOM and CRLF line ends; keep every column where the user sees it."""
     if text.startswith("\ufeff"):
         text = text[1:]
@@ -258,9 +260,6 @@ class _Build(Transformer):
         if getattr(meta, "empty", True):
             return None
         return m.Span(self.path, meta.line, meta.column, meta.end_line, meta.end_column)
-
-    def _name(self, t: Token) -> str:
-        return str(t)
 
     # numbers and names
     def num(self, meta, c):
