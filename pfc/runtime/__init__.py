@@ -1,0 +1,1 @@
+"""What a compiled controller carries to the robot: plain Python, no compile-time dependencies."""

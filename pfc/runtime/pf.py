@@ -1,0 +1,42 @@
+"""The PF method's arithmetic (paper sec. 3.2 and 3.4), in integers only.
+
+The robot's main board has no FPU, so nothing here uses floating point. These functions
+take plain tuples and ints so a compiled controller can carry this file unchanged.
+"""
+
+from __future__ import annotations
+
+
+def combine(x: int, y: int) -> int:
+    """x ⊕ y of eq. 1: same signs (zero counts as either) add; a negative vetoes a positive."""
+    if x * y >= 0:
+        return x + y
+    return min(x, y)
+
+
+def combine_all(vectors, size: int) -> tuple[int, ...]:
+    """F(i) = f_1(i) ⊕ f_2(i) ⊕ ...; with no vectors every direction is 0."""
+    out = [0] * size
+    for v in vectors:
+        for i in range(size):
+            out[i] = combine(out[i], v[i])
+    return tuple(out)
+
+
+def front_order(angles) -> tuple[int, ...]:
+    """Direction indices nearest the front first (angular distance from 0, then declared order)."""
+    return tuple(sorted(range(len(angles)), key=lambda i: (min(angles[i] % 360, 360 - angles[i] % 360), i)))
+
+
+def select(potentials, order) -> int | None:
+    """The index of the largest F(i), ties to the one nearest the front; None if all are negative."""
+    best = None
+    for i in order:
+        if potentials[i] >= 0 and (best is None or potentials[i] > potentials[best]):
+            best = i
+    return best
+
+
+def table_row(row: int, shift: int, rows: int) -> int:
+    """Table 1: move `shift` rows (negative: up) from the direction's row, clamped to the table."""
+    return min(max(row + shift, 0), rows - 1)

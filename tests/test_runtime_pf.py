@@ -1,0 +1,62 @@
+"""The PF arithmetic against the paper: eq. 1's laws, selection, and Table 1's worked example."""
+
+from hypothesis import given
+from hypothesis import strategies as st
+
+from pfc.runtime.pf import combine, combine_all, front_order, select, table_row
+
+values = st.integers(-10, 10)
+
+
+def reference(x, y):
+    """Eq. 1 as the paper writes it: order the pair, then add or keep the negative."""
+    lo, hi = min(x, y), max(x, y)
+    return lo + hi if lo * hi >= 0 else lo
+
+
+@given(values, values)
+def test_matches_eq_1_and_commutes(x, y):
+    assert combine(x, y) == reference(x, y) == combine(y, x)
+
+
+@given(values, values, values)
+def test_associative(x, y, z):
+    assert combine(combine(x, y), z) == combine(x, combine(y, z))
+
+
+@given(st.integers(-10, -1), st.integers(0, 10))
+def test_a_negative_vetoes(neg, pos):
+    assert combine(neg, pos) == neg
+    assert combine(pos, neg) == neg
+
+
+@given(st.lists(st.integers(0, 10), min_size=1), st.lists(st.integers(-10, -1), min_size=1))
+def test_same_signs_sum_and_negatives_accumulate(positives, negatives):
+    assert combine_all([[p] for p in positives], 1) == (sum(positives),)
+    assert combine_all([[n] for n in negatives], 1) == (sum(negatives),)
+    assert combine_all([[n] for n in negatives] + [[p] for p in positives], 1) == (sum(negatives),)
+
+
+def test_hand_computed_vectors():
+    avoid, compass, lm = (6, 3, 0, -10), (10, 5, 0, 0), (0, -5, 10, 0)
+    assert combine_all([avoid, compass, lm], 4) == (16, -5, 10, -10)
+
+
+PAPER = (0, 45, 90, 135, 180, 225, 270, 315)      # F FL L BL B BR R FR
+
+
+def test_ties_go_to_the_front_and_all_negative_stops():
+    order = front_order(PAPER)
+    assert order[0] == 0 and set(order[1:3]) == {1, 7} and order[-1] == 4
+    assert select((5, 5, 0, 0, 0, 0, 0, 5), order) == 0
+    assert select((0, 7, 0, 0, 0, 0, 0, 7), order) == 1                 # FL before FR: declared first
+    assert select((-1, -2, -5, -1, -3, -1, -1, -1), order) is None
+
+
+def test_table_1_worked_example():
+    # rows: R, -, FR, -, F, -, FL, -, L; F is row 4; right much larger shifts 2 down
+    rows = ["RightRotate", "RightRotate", "RightTurn", "GoHold", "GoForward", "GoHold",
+            "LeftTurn", "LeftRotate", "LeftRotate"]
+    assert rows[table_row(4, +2, len(rows))] == "LeftTurn"
+    assert rows[table_row(0, -2, len(rows))] == "RightRotate"          # clamped at the top
+    assert rows[table_row(8, +1, len(rows))] == "LeftRotate"           # clamped at the bottom
