@@ -22,6 +22,7 @@ from ..diagnostics import ERROR, Diagnostic
 TOP_LEVEL = ("import", "const", "robot", "sensor", "group", "module", "mode",
              "arbiter", "subsumption", "table", "mission", "assert")
 MAX_SYNTAX_ERRORS = 20
+_DECLARATION_LINE = re.compile(r"^(%s)\b" % "|".join(TOP_LEVEL), re.M)   # unindented: top level
 
 
 _COMMENTS: list[Token] = []   # filled by the lexer during one parse, for `pfc fmt`
@@ -81,14 +82,13 @@ def _resync_offset(text: str, e: UnexpectedInput) -> int | None:
     line = getattr(e, "line", None)
     if not isinstance(line, int) or line < 1:
         return None
-    pattern = re.compile(r"^(%s)\b" % "|".join(TOP_LEVEL), re.M)   # unindented: top level
     start = 0
     for _ in range(line):          # the offset where the line after the error begins
         nl = text.find("\n", start)
         if nl < 0:
             return None
         start = nl + 1
-    match = pattern.search(text, start)
+    match = _DECLARATION_LINE.search(text, start)
     return match.start() if match else None
 
 
@@ -208,13 +208,12 @@ def _syntax_diagnostic(e: UnexpectedInput, text: str, path: str) -> Diagnostic:
 def _unclosed_block(text: str, tok: Token) -> tuple[int, str, int] | None:
     """A top-level keyword at column 1 inside an open block before the error: a lost `}`."""
     end = tok.start_pos if tok.type != "$END" and tok.start_pos is not None else len(text)
-    keyword = re.compile(r"(%s)\b" % "|".join(TOP_LEVEL))
     opened: list[int] = []
     line, i, at_line_start = 1, 0, True
     while i < end:
         ch = text[i]
         if at_line_start and opened:
-            found = keyword.match(text, i)
+            found = _DECLARATION_LINE.match(text, i)
             if found:
                 return line, found.group(1), opened[-1]
         at_line_start = False
