@@ -94,6 +94,14 @@ def test_a_broken_group_is_reported_once_at_the_group(tmp_path):
     assert (line, col, msg) == (line_of(text, "group inner"), 15, "`front` is a group; a group selects from a sensor")
 
 
+def test_indices_are_checked_at_the_group_and_at_each_use_once(tmp_path):
+    text = edit("module Avoid", "group front = dist[0..5]\ngroup two = dist[0..1]\n\nmodule Avoid")
+    text = edit("dist[1] <= near", "two[2] <= near", text)
+    assert [(line, col, msg) for _, line, col, msg, _ in errors(tmp_path, text)] == [
+        (line_of(text, "group front"), 15, "index [0..5] is out of range: `dist` has elements 0 .. 2"),
+        (line_of(text, "two[2]"), 25, "index [2] is out of range: `two` has elements 0 .. 1")]
+
+
 def test_compass_compared_with_a_level(tmp_path):
     text = edit("sensor dist: distance[3] cm {", "sensor heading: compass deg\nsensor dist: distance[3] cm {")
     text = edit("module Avoid uses dist {", "module Avoid uses dist, heading {", text)

@@ -284,23 +284,18 @@ class _Checker:
         if uses is not None and s.name not in uses:
             self.error(f"`{sel.name}` reads sensor `{s.name}`, which this module does not use",
                        sel.span, f"add it to `uses`, or read only {', '.join(uses)}")
-        n = self.val(s.count, s.span) if s.count is not None else None
-        base = g.select if g else None
-        for part in ((base, sel) if base else (sel,)):
-            if part.lo is None:
-                continue
+        # a group's own slice was checked at the group; here only this use's index
+        if sel.lo is not None:
             if s.kind == "compass":
-                self.error(f"compass `{s.name}` has no elements to index", part.span)
+                self.error(f"compass `{s.name}` has no elements to index", sel.span)
                 return s
-            size = len(self.elements(m.Select(part.name))) if part is sel and g else n
-            lo = self.val(part.lo, part.span)
-            hi = self.val(part.hi, part.span) if part.hi is not None else lo
-            if lo is None or hi is None or size is None:
-                continue
-            if not 0 <= lo <= hi < size:
-                what = f"[{lo}]" if part.hi is None else f"[{lo}..{hi}]"
-                self.error(f"index {what} is out of range: `{part.name}` has elements 0 .. {size - 1}",
-                           part.span)
+            size = len(self.elements(m.Select(sel.name)))
+            lo = self.val(sel.lo, sel.span)
+            hi = self.val(sel.hi, sel.span) if sel.hi is not None else lo
+            if lo is not None and hi is not None and size and not 0 <= lo <= hi < size:
+                what = f"[{lo}]" if sel.hi is None else f"[{lo}..{hi}]"
+                self.error(f"index {what} is out of range: `{sel.name}` has elements 0 .. {size - 1}",
+                           sel.span)
         return s
 
     def level(self, sel: m.Select, level: str, span, uses=None) -> m.Sensor | None:
@@ -325,7 +320,7 @@ class _Checker:
             self.guard(g.operand, uses, in_module)
         elif isinstance(g, m.Compare):
             s = self.level(g.select, g.level, g.span, uses)
-            if s is not None and len(self.elements(g.select)) != 1:
+            if s is not None and len(self.elements(g.select)) > 1:   # 0: a bad index, reported
                 self.error(f"`{g.select.name}` has {len(self.elements(g.select))} elements: "
                            "compare one element, or say `any`, `all` or `no`", g.span,
                            f"e.g. `any {g.select.name} {g.op} {g.level}`")
