@@ -462,6 +462,40 @@ class Spec:
     def mode(self, name: str) -> Mode | None:
         return next((m for m in self.modes if m.name == name), None)
 
+    def resolve(self, sel: Select) -> Sensor | None:
+        """The sensor a selection reads (through a group), or None if unknown."""
+        g = self.group(sel.name)
+        return self.sensor(g.select.name if g else sel.name)
+
+    def element_count(self, sensor: Sensor | None) -> int | None:
+        if sensor is None:
+            return None
+        if sensor.count is None:
+            return 1
+        try:
+            return self.value(sensor.count)
+        except KeyError:
+            return None
+
+    def elements(self, sel: Select) -> tuple[int, ...]:
+        """Element indices a selection covers, through a group; () when it cannot be resolved."""
+        g = self.group(sel.name)
+        n = self.element_count(self.resolve(sel))
+        if n is None or n < 1:
+            return ()
+        idx = range(n)
+        for part in ((g.select, sel) if g else (sel,)):
+            if part.lo is not None:
+                try:
+                    lo = self.value(part.lo)
+                    hi = self.value(part.hi) if part.hi is not None else lo
+                except KeyError:
+                    return ()
+                if lo < 0 or hi < lo:
+                    return ()
+                idx = idx[lo:hi + 1]      # a range slices in O(1), whatever the count
+        return tuple(idx)
+
     @property
     def direction_names(self) -> tuple[str, ...]:
         return tuple(d.name for d in self.robot.directions) if self.robot else ()

@@ -244,30 +244,11 @@ class _Checker:
 
     # ------------------------------------------------------------ selections and guards
     def resolve(self, sel: m.Select) -> m.Sensor | None:
-        """The sensor a selection reads (through a group), or None if unknown."""
-        g = self.spec.group(sel.name)
-        name = g.select.name if g else sel.name
-        return self.spec.sensor(name)
+        return self.spec.resolve(sel)
 
     def elements(self, sel: m.Select) -> list[int]:
-        """Element indices a selection covers (through a group); [] when unresolvable."""
-        g = self.spec.group(sel.name)
-        base = g.select if g else sel
-        s = self.spec.sensor(base.name)
-        if s is None:
-            return []
-        n = self.val(s.count, s.span) if s.count is not None else 1
-        if n is None or not 1 <= n <= MAX_ELEMENTS:
-            return []
-        idx = list(range(n))
-        for part in ((base, sel) if g else (sel,)):
-            if part.lo is not None:
-                lo = self.val(part.lo, part.span)
-                hi = self.val(part.hi, part.span) if part.hi is not None else lo
-                if lo is None or hi is None:
-                    return []
-                idx = [idx[i] for i in range(len(idx)) if lo <= i <= hi]
-        return idx
+        n = self.spec.element_count(self.spec.resolve(sel))
+        return list(self.spec.elements(sel)) if n is not None and n <= MAX_ELEMENTS else []
 
     def select(self, sel: m.Select, span, allow_group=True, uses=None) -> m.Sensor | None:
         g = self.spec.group(sel.name)
