@@ -108,6 +108,32 @@ def fmt(files, check_only):
     sys.exit(status)
 
 
+@main.command("compile")
+@click.argument("spec", type=click.Path(dir_okay=False))
+@click.option("-o", "--output", required=True, type=click.Path(file_okay=False),
+              help="The package folder to write (its name is the import name).")
+@click.option("--strict", is_flag=True, help="Treat warnings as errors.")
+def compile_(spec, output, strict):
+    """Check SPEC and compile it into a standalone controller package."""
+    import os
+
+    from .codegen import CompileError, render, write_package
+
+    package = os.path.basename(os.path.normpath(output))
+    if not package.isidentifier():
+        _fail_usage(f"`{package}` cannot be imported as a Python package: name the folder like an identifier")
+    loaded, _, ok = _load_checked(spec, strict)
+    if not ok:
+        click.echo(f"{spec}: not compiled; {output} is unchanged", err=True)
+        sys.exit(EXIT_INVALID)
+    try:
+        write_package(render(loaded.spec, loaded.sources, package), output)
+    except (CompileError, OSError) as e:
+        click.echo(f"pfc: error: {e}; {output} is unchanged", err=True)
+        sys.exit(EXIT_INVALID)
+    click.echo(f"compiled {spec} -> {output}")
+
+
 @main.command()
 @click.argument("spec", type=click.Path(dir_okay=False))
 @click.option("--module", "only", metavar="NAME", help="One module's diagram (`modes`: the mode machine).")
