@@ -23,6 +23,7 @@ class Diagnostic:
     message: str
     span: Span | None
     hint: str | None = None
+    notes: tuple[str, ...] = ()   # further lines, e.g. a counterexample
 
     @property
     def is_error(self) -> bool:
@@ -52,6 +53,7 @@ class Diagnostic:
             out.append("  " + " " * (col - 1) + "^" + "~" * (width - 1))
         if self.hint:
             out.append(f"  hint: {self.hint}")
+        out.extend(f"  note: {n}" for n in self.notes)
         return "\n".join(out)
 
 

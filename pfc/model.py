@@ -281,6 +281,7 @@ class State:
     transitions: tuple[Transition, ...]
     emits: tuple[Emit, ...]
     span: Span | None = _span()
+    complete: bool = False   # the author says some transition always fires: checked exhaustively
 
 
 @dataclass(frozen=True)

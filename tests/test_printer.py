@@ -58,7 +58,8 @@ def transitions(draw, events=True):
 
 
 states = st.builds(m.State, names, st.booleans(), st.booleans(), tuples(entries),
-                   tuples(transitions()), tuples(st.builds(m.Emit, names, maybe(names), maybe(nums))))
+                   tuples(transitions()), tuples(st.builds(m.Emit, names, maybe(names), maybe(nums))),
+                   complete=st.booleans())
 
 
 @st.composite

@@ -101,6 +101,10 @@ def _g8(lv, S):
     return ((lv[2][0] == 2) + (lv[2][1] == 2) + (lv[2][2] == 2) + (lv[2][3] == 2) + (lv[2][4] == 2) + (lv[2][5] == 2) + (lv[2][6] == 2)) < 3
 
 
+def _g9(lv, S):
+    return S[0] == 2
+
+
 # ---------------------------------------------------------------- vectors, one function per state
 # ctx: (compass peak direction or None, then per landmark sensor (direction, id) or None)
 

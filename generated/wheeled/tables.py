@@ -110,6 +110,10 @@ def _g11(lv, S):
     return (not S[1] == 0)
 
 
+def _g12(lv, S):
+    return S[0] == 2
+
+
 # ---------------------------------------------------------------- vectors, one function per state
 # ctx: (compass peak direction or None, then per landmark sensor (direction, id) or None)
 

@@ -87,6 +87,36 @@ def render(spec: m.Spec, sources: dict[str, str], package: str) -> dict[str, str
     return files
 
 
+def load_tables(low):
+    """The compiled `tables` module of a lowered spec, in this process, with no files written.
+
+    The checks decide properties with it, so they judge exactly the code the robot runs.
+    """
+    import sys
+    import types
+
+    from ..runtime import pf
+
+    text = _environment().get_template("tables.py.j2").render(
+        {"L": low, "header": "# compiled in process for pfc's checks", "package": "", "example": ""})
+    name = "_pfc_compiled_%s" % hashlib.sha256(text.encode()).hexdigest()[:16]
+    package = types.ModuleType(name)
+    package.__path__ = []
+    tables = types.ModuleType(name + ".tables")
+    tables.__package__ = name
+    saved = {k: sys.modules.get(k) for k in (name, name + ".pf")}
+    sys.modules[name], sys.modules[name + ".pf"] = package, pf
+    try:
+        exec(compile(text, "<compiled tables.py>", "exec"), tables.__dict__)
+    finally:
+        for k, v in saved.items():
+            if v is None:
+                sys.modules.pop(k, None)
+            else:
+                sys.modules[k] = v
+    return tables
+
+
 def is_generated(folder: str) -> bool:
     try:
         with open(os.path.join(folder, MANIFEST), encoding="utf-8") as f:

@@ -51,6 +51,8 @@ class Lowered:
     stop_command: int
     mission: dict | None
     guards: list[str] = field(default_factory=list)   # Python expressions, by guard number
+    guard_reads: list[tuple[frozenset, frozenset]] = field(default_factory=list)  # (sensors, modules)
+    property_guards: list[int | None] = field(default_factory=list)  # per spec property
 
 
 def safe_text(text: str) -> str:
@@ -76,6 +78,7 @@ class _Lower:
         self.module_index = {x.name: i for i, x in enumerate(spec.modules)}
         self.dirs = spec.direction_names
         self.guards: list[str] = []
+        self.guard_reads: list[tuple[frozenset, frozenset]] = []
 
     # ------------------------------------------------------------ guards → Python
     def level_index(self, sensor: m.Sensor, level: str) -> int:
@@ -124,7 +127,24 @@ class _Lower:
         text = self.expr(g)
         if text not in self.guards:
             self.guards.append(text)
+            self.guard_reads.append(self.reads(g))
         return self.guards.index(text)
+
+    def reads(self, g: m.Guard) -> tuple[frozenset, frozenset]:
+        """The sensor indices and module indices a guard looks at."""
+        sensors, modules = set(), set()
+        stack = [g]
+        while stack:
+            x = stack.pop()
+            if isinstance(x, (m.And, m.Or)):
+                stack.extend(x.operands)
+            elif isinstance(x, m.Not):
+                stack.append(x.operand)
+            elif isinstance(x, m.InState):
+                modules.add(self.module_index[x.module])
+            elif isinstance(x, (m.Compare, m.Quantified, m.Counted)):
+                sensors.add(self.sensor_index[self.spec.resolve(x.select).name])
+        return frozenset(sensors), frozenset(modules)
 
     @staticmethod
     def ordered(transitions):
@@ -286,6 +306,8 @@ class _Lower:
             mission = {"landmarks": self.sensor_index[mi.landmarks], "compass": self.sensor_index[mi.compass],
                        "advance": mi.advance_on}
         arbiter = spec.arbiter.kind if spec.arbiter else "potential"
+        property_guards = [self.guard(p.guard) if isinstance(p, m.SelectsOnlyWhen) else None
+                           for p in spec.properties]
         return Lowered(
             spec_name=safe_text(os.path.basename(spec.path)), robot=r.name, directions=self.dirs, angles=self.angles,
             front_order=front, nearest=nearest, lo=lo, hi=hi, stride_lo=s_lo, stride_hi=s_hi,
@@ -293,7 +315,8 @@ class _Lower:
             modules=modules, modes=modes, initial_mode=initial_mode, default_arbiter=arbiter,
             layers=layers, commands=commands, effects=effects, gaits=gaits, class_names=class_names,
             class_of_diff=tuple(class_of), decide=tuple(decide), stop_command=commands.index("Stop"),
-            mission=mission, guards=self.guards)
+            mission=mission, guards=self.guards, guard_reads=self.guard_reads,
+            property_guards=property_guards)
 
 
 def lower(spec: m.Spec) -> Lowered:

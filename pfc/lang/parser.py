@@ -346,6 +346,7 @@ class _Build(Transformer):
     side = way
     sensor_kind = way
     state_flag = way
+    mode_flag = way
     quant = way
     cmp = way
     arbiter_kind = way
@@ -435,9 +436,10 @@ class _Build(Transformer):
         return ("always", tuple(c))
 
     def state(self, meta, c):
-        flags = [x for x in c[1:] if isinstance(x, str) and x in ("initial", "final")]
+        flags = [x for x in c[1:] if isinstance(x, str) and x in ("initial", "final", "complete")]
         items = [x for x in c[1:] if not isinstance(x, str)]
         return m.State(
+            complete="complete" in flags,
             name=str(c[0]),
             initial="initial" in flags,
             final="final" in flags,

@@ -214,7 +214,8 @@ class _Printer:
         self.add(0, "}", _end(mod.span), closing=True)
 
     def state(self, s: m.State):
-        flags = "".join(f" {f}" for f, on in (("initial", s.initial), ("final", s.final)) if on)
+        flags = "".join(f" {f}" for f, on in (("initial", s.initial), ("final", s.final),
+                                              ("complete", s.complete)) if on)
         self.add(1, f"state {s.name}{flags} {{", _line(s.span))
         self._entries(2, s.entries, _line(s.entries[0].span) if s.entries else None)
         for e in s.emits:

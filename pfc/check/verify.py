@@ -1,0 +1,404 @@
+"""Exhaustive checks over the finite sensor-level domain, with the compiled controller's own code.
+
+Sensor readings reach the controller only as levels (4 per distance sensor in the paper,
+none/wide/short per receiver) and, for a compass, as the direction the leg's bearing
+falls in, so every situation a module can meet is in a finite product. The checks run the
+compiled guard and vector functions (`pfc.codegen.load_tables`) and the runtime's ⊕ and
+selection, so they judge what the robot runs.
+
+1. **Per module, per state**, every reading of the module's own sensors is tried:
+   transitions of equal priority whose guards hold together are reported with a witness
+   reading, and a state declared `complete` must leave on every reading.
+2. **Reachability.** An abstract run explores (mode, module states, mission done?,
+   events pending) from the initial configuration. It over-approximates: any guard that
+   some reading can make true or false may go either way, `for N ticks` and `after N ticks`
+   may or may not have elapsed, and a goal event may end a leg, end the mission, or not
+   match. Every configuration the robot can really be in is therefore visited.
+3. **Properties** are decided in each reachable configuration at decision time, for every
+   combination of the modules' outcomes (their new state and vector for each reading).
+   Modules read disjoint sensors in the paper's spec, so each module's outcomes are
+   enumerated alone and combined as a product. Two reductions keep this small, both sound:
+   - outcomes that give a module the same (state, vector, property-relevant levels) are
+     one outcome: nothing else about the reading can change the decision or the verdict;
+   - for a direction to be selected its F must be >= 0, and by eq. 1 a single negative
+     vetoes it, so a candidate direction is only combined across outcomes in which every
+     module switched on gives it a value >= 0. The paper's `each dist <= near: -5` rule
+     makes Avoid veto every near direction itself, which proves the collision property
+     without combining anything.
+   A failed property prints a counterexample: the mode, each module's state, the levels,
+   every vector, F and the selected direction.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+
+from .. import model as m
+from ..codegen import load_tables
+from ..codegen.lower import lower
+from ..diagnostics import ERROR, WARNING, Diagnostic
+from ..runtime.pf import combine_all, select
+
+
+@dataclass
+class Stats:
+    readings: int = 0          # (state, reading) pairs tried per module
+    configurations: int = 0    # abstract configurations reached
+    combinations: int = 0      # module-outcome combinations examined for properties
+
+
+class _Verifier:
+    def __init__(self, spec: m.Spec):
+        self.spec = spec
+        self.low = lower(spec)
+        self.t = load_tables(self.low)
+        self.stats = Stats()
+        self.out: list[Diagnostic] = []
+        names = [s["name"] for s in self.low.sensors]
+        self.uses = [frozenset(names.index(u) for u in mod.uses) for mod in spec.modules]
+        self.truth_cache: dict = {}
+        self.overlaps: dict = {}
+        self.incomplete: dict = {}
+
+    # ------------------------------------------------------------ the reading domain
+    def domain(self, sensors):
+        """Every combination of levels of these sensors, as (lv, ctx, {sensor: levels})."""
+        parts = []
+        for k in sorted(sensors):
+            s = self.low.sensors[k]
+            if s["kind"] == "compass":
+                parts.append([(k, p) for p in [None] + list(range(len(self.low.directions)))])
+            else:
+                parts.append([(k, lv) for lv in itertools.product(range(len(s["levels"])), repeat=s["count"])])
+        for combo in itertools.product(*parts):
+            yield self.assemble(dict(combo))
+
+    def assemble(self, chosen: dict):
+        """lv and ctx as the engine builds them; sensors not chosen read their first level."""
+        t, lv, ctx = self.t, [], [None]
+        for k, s in enumerate(self.low.sensors):
+            value = chosen.get(k)
+            if s["kind"] == "compass":
+                lv.append((0,))
+                ctx.append(None)
+                ctx[0] = value
+                continue
+            levels = value if value is not None else (0,) * s["count"]
+            lv.append(levels)
+            best = None
+            if s["kind"] == "landmark":
+                for i in s["order"]:            # strongest beam, nearest the front: as the engine
+                    if levels[i] and (best is None or levels[i] > levels[best]):
+                        best = i
+            ctx.append(None if best is None else (t.GUARDED[k][best], 1))
+        return tuple(lv), ctx, chosen
+
+    # ------------------------------------------------------------ 1. per module, per state
+    def module_outcomes(self, k: int, keys):
+        """Per state p of module k: {(post state, vector, property keys): witness} over every reading.
+
+        One pass over the readings serves every state: the readings and vectors are the costly part.
+        """
+        t = self.t
+        states = self.spec.modules[k].states
+        out = [{} for _ in states]
+        orders = [(t.TRANSITIONS[k][p], _compiled_priorities(self.spec, st), st.complete)
+                  for p, st in enumerate(states)]
+        vectors = t.VECTORS[k]
+        for lv, ctx, chosen in self.domain(self.uses[k]):
+            key = tuple(f(lv, ctx) if f is not None else None for f in keys)
+            cache = {}
+            for p, (transitions, priorities, complete) in enumerate(orders):
+                self.stats.readings += 1
+                true = [j for j, (_, g, _) in enumerate(transitions) if g(lv, None)]
+                posts = []
+                for j in true:
+                    target, _, ticks = transitions[j]
+                    posts.append(target)
+                    if not ticks:      # fires for sure; with `for N ticks` it may not have yet
+                        break
+                else:
+                    posts.append(p)
+                for a, b in itertools.combinations(true, 2):
+                    if priorities[a] == priorities[b]:
+                        self.overlaps.setdefault((k, p, a, b), chosen)
+                if complete and not true:
+                    self.incomplete.setdefault((k, p), chosen)
+                for q in posts:
+                    if q not in cache:
+                        cache[q] = vectors[q](lv, ctx)
+                    out[p].setdefault((q, cache[q], key), chosen)
+        return out
+
+    # ------------------------------------------------------------ 2. reachability
+    def truths(self, g_index: int | None, states) -> set[bool]:
+        """The values a guard can take with the module states fixed and the readings free."""
+        if g_index is None:
+            return {True}
+        sensors, modules = self.low.guard_reads[g_index]
+        key = (g_index, tuple(states[k] for k in sorted(modules)))
+        if key not in self.truth_cache:
+            fn = getattr(self.t, f"_g{g_index}")
+            seen = set()
+            for lv, _, _ in self.domain(sensors):
+                seen.add(bool(fn(lv, states)))
+                if len(seen) == 2:
+                    break
+            self.truth_cache[key] = seen
+        return self.truth_cache[key]
+
+    def mode_chains(self, mode: int, pending: frozenset, states) -> set[int]:
+        t, finals = self.t, set()
+
+        def walk(current, unused, visited):
+            for target, event, guard, ticks in t.MODE_TRANSITIONS[current]:
+                if event is not None and event not in unused:
+                    continue
+                values = self.truths(None if guard is None else int(guard.__name__[2:]), states)
+                if True in values:
+                    if target in visited:
+                        finals.add(target)
+                    else:
+                        walk(target, unused - {event}, visited | {target})
+                if values == {True} and not ticks:
+                    return          # this one surely fires: the ones after it are never tried
+            finals.add(current)
+
+        walk(mode, pending, {mode})
+        return finals
+
+    def reachable(self):
+        """Decision-time configurations: (mode, module states before the tick, mission done)."""
+        t = self.t
+        posts = {kp: sorted({q for q, _, _ in outs}) for kp, outs in self.outcomes.items()}
+        start = (t.INITIAL_MODE, tuple(t.INITIAL_STATES), False, frozenset())
+        seen, frontier, decisions = {start}, [start], set()
+        advance = t.MISSION[2] if t.MISSION else None
+        # The receivers of the mission's landmark sensor see only the leg's landmark, so a goal
+        # event carrying their ID always names the target: it ends the leg or the mission.
+        # Carried from any other sensor, it may also match nothing.
+        carriers = {(e, payload == t.MISSION[0]) for k in range(len(t.MODULES))
+                    for st in t.EMITS[k] for e, payload, _ in st} if t.MISSION else set()
+        may_miss = (advance, False) in carriers
+        while frontier:
+            mode, states, done, pending = frontier.pop()
+            for m2 in sorted(self.mode_chains(mode, pending, states)):
+                decisions.add((m2, states, done))
+                on = t.MODES_ON[m2]
+                for choice in itertools.product(*(posts[(k, states[k])] for k in on)):
+                    new = list(states)
+                    for k, q in zip(on, choice):
+                        new[k] = q
+                    emitted = sorted({e for k in on for e, _, _ in t.EMITS[k][new[k]]})
+                    for mask in itertools.product((False, True), repeat=len(emitted)):
+                        events = {e for e, keep in zip(emitted, mask) if keep}
+                        endings = [(done, set())]
+                        if advance in events and not done:
+                            endings = [(False, {"leg"}), (True, {"complete"})] + (endings if may_miss else [])
+                        for done2, extra in endings:
+                            nxt = (m2, tuple(new), done2, frozenset(events | extra))
+                            if nxt not in seen:
+                                seen.add(nxt)
+                                frontier.append(nxt)
+        self.stats.configurations = len(seen)
+        return sorted(decisions)
+
+    # ------------------------------------------------------------ 3. properties
+    def property_key(self, prop):
+        """(sensors the verdict reads, key_of(lv, ctx) → what of them matters) for one property."""
+        if isinstance(prop, m.NeverSelects):
+            if prop.each is None:
+                fixed = frozenset(self.low.directions.index(d) for d in prop.directions)
+                return frozenset(), (lambda lv, ctx: fixed)
+            sensor = self.spec.resolve(prop.each.select)
+            k = [s["name"] for s in self.low.sensors].index(sensor.name)
+            elements = self.spec.elements(prop.each.select)
+            names = [x.name for x in sensor.levels] if sensor.kind == "distance" else list(m.LANDMARK_LEVELS)
+            n, test, guarded = names.index(prop.each.level), _CMP[prop.each.op], self.t.GUARDED[k]
+            return frozenset({k}), (lambda lv, ctx: frozenset(guarded[e] for e in elements if test(lv[k][e], n)))
+        sensors, _ = self.low.guard_reads[self.low.property_guards[self.spec.properties.index(prop)]]
+        order = sorted(sensors)
+        return frozenset(sensors), (lambda lv, ctx: tuple(lv[s] for s in order))
+
+    def decide(self, i, prop, decisions):
+        t, size = self.t, len(self.low.directions)
+        sensors, rule = self.property_key(prop)
+        never = isinstance(prop, m.NeverSelects)
+        guard = None if never else getattr(t, f"_g{self.low.property_guards[i]}")
+        wanted = None if never else frozenset(self.low.directions.index(d) for d in prop.directions)
+        for mode, states, done in decisions:
+            if done:
+                continue            # the mission is over: the controller only says Stop
+            on = t.MODES_ON[mode]
+            outcomes = [self.projected[(i, k, states[k])] for k in on]
+            covered = set().union(*(self.uses[k] for k in on)) if on else set()
+            free = sensors - covered   # read by the property, by no module switched on
+            for d in range(size):
+                if wanted is not None and d not in wanted:
+                    continue
+                lists = []
+                for k, outs in zip(on, outcomes):
+                    owns = never and bool(sensors & self.uses[k])
+                    lists.append([(key, w) for key, w in outs
+                                  if key[1][d] >= 0 and (not owns or d in key[2])])
+                if any(not x for x in lists):
+                    continue        # d is vetoed (or never forbidden) in every such situation
+                for combo in itertools.product(*lists):
+                    self.stats.combinations += 1
+                    post = list(states)
+                    for k, (key, _) in zip(on, combo):
+                        post[k] = key[0]
+                    witness = {s: v for _, w in combo for s, v in w.items()}
+                    f = combine_all([key[1] for key, _ in combo], size)
+                    best = select(f, t.FRONT_ORDER) if self.arbiter == "potential" else \
+                        self.subsumption_choice(on, combo, post, witness)
+                    if best != d:
+                        continue
+                    bad = self.breaks(never, d, guard, rule, witness, free, post)
+                    if bad is not None:
+                        return self.counterexample(prop, mode, post, on, combo, f, d, bad)
+        return None
+
+    def breaks(self, never, d, guard, rule, witness, free, post):
+        """A full reading (adding the free sensors) under which selecting d breaks the property."""
+        for lv, ctx, chosen in self.domain(free):
+            full = {**witness, **chosen}
+            lv, ctx, _ = self.assemble(full)
+            if never and d in rule(lv, ctx):
+                return full
+            if not never and not guard(lv, post):
+                return full
+        return None
+
+    def subsumption_choice(self, on, combo, post, witness):
+        lv, _, _ = self.assemble(witness)
+        vectors = {k: key[1] for k, (key, _) in zip(on, combo)}
+        for k, guard in self.t.LAYERS:
+            if k in vectors and (guard is None or guard(lv, post)):
+                return select(vectors[k], self.t.FRONT_ORDER)
+        return None
+
+    def counterexample(self, prop, mode, post, on, combo, f, d, reading):
+        t, low = self.t, self.low
+        notes = [f"mode {t.MODES[mode]}; " + ", ".join(
+            f"{t.MODULES[k]} in {t.STATE_NAMES[k][post[k]]}" for k in range(len(t.MODULES)))]
+        notes.append("levels: " + self.show_levels(reading))
+        for k, (key, _) in zip(on, combo):
+            notes.append(f"vector {t.MODULES[k]}: " + _show(low.directions, key[1]))
+        notes.append("F: " + _show(low.directions, f))
+        notes.append(f"selects {low.directions[d]}")
+        return Diagnostic(ERROR, f"property fails: {_describe(prop)}", prop.span,
+                          "the selected direction breaks it in a reachable situation", tuple(notes))
+
+    def show_levels(self, chosen):
+        parts = []
+        for k, value in sorted(chosen.items()):
+            s = self.low.sensors[k]
+            if s["kind"] == "compass":
+                parts.append(f"{s['name']}: the leg lies {'nowhere' if value is None else self.low.directions[value]}")
+            else:
+                parts.append(f"{s['name']} = [{', '.join(s['levels'][x] for x in value)}]")
+        return "; ".join(parts)
+
+    # ------------------------------------------------------------ all of it
+    def run(self, arbiter: str | None = None) -> list[Diagnostic]:
+        self.arbiter = arbiter or self.t.DEFAULT_ARBITER
+        props = list(self.spec.properties)
+        keys = [self.property_key(p) for p in props]
+        self.outcomes, self.projected = {}, {}
+        for k, low in enumerate(self.low.modules):
+            # a module's outcomes carry the property keys only of the sensors it reads itself
+            fns = [rule if sensors & self.uses[k] else None for sensors, rule in keys]
+            for p, outs in enumerate(self.module_outcomes(k, fns)):
+                self.outcomes[(k, p)] = outs
+                for i in range(len(props)):
+                    merged = {}
+                    for (q, v, key), w in outs.items():
+                        merged.setdefault((q, v, key[i]), w)
+                    self.projected[(i, k, p)] = list(merged.items())
+        self.report_guards()
+        decisions = self.reachable()
+        for i, prop in enumerate(props):
+            found = self.decide(i, prop, decisions)
+            if found is not None:
+                self.out.append(found)
+        return self.out
+
+    def report_guards(self):
+        for (k, p, a, b), chosen in sorted(self.overlaps.items(), key=lambda x: x[0]):
+            mod = self.spec.modules[k]
+            state = mod.states[p]
+            first, second = _in_source_order(self.spec, state, (a, b))
+            self.out.append(Diagnostic(
+                WARNING, f"in state `{state.name}` of `{mod.name}`, the transitions to `{first.target}` and "
+                         f"`{second.target}` can both fire, and neither has a higher priority",
+                second.span, "give one a higher `priority`, or make the guards exclusive",
+                (f"for example: {self.show_levels(chosen)} (the first in source order wins)",)))
+        for (k, p), chosen in sorted(self.incomplete.items()):
+            state = self.spec.modules[k].states[p]
+            self.out.append(Diagnostic(
+                ERROR, f"state `{state.name}` is declared complete, but on some readings no transition fires",
+                state.span, "add a transition for them, or drop `complete`",
+                (f"for example: {self.show_levels(chosen)}",)))
+
+
+_CMP = {"==": lambda a, b: a == b, "!=": lambda a, b: a != b, "<=": lambda a, b: a <= b,
+        ">=": lambda a, b: a >= b, "<": lambda a, b: a < b, ">": lambda a, b: a > b}
+
+
+def _compiled_order(spec: m.Spec, state: m.State) -> list[int]:
+    """Source indices of the state's transitions in the compiled order (priority, then source)."""
+    prio = [spec.value(t.priority) if t.priority is not None else 0 for t in state.transitions]
+    return sorted(range(len(prio)), key=lambda i: -prio[i])
+
+
+def _compiled_priorities(spec: m.Spec, state: m.State) -> list[int]:
+    return [spec.value(state.transitions[i].priority) if state.transitions[i].priority is not None else 0
+            for i in _compiled_order(spec, state)]
+
+
+def _in_source_order(spec: m.Spec, state: m.State, pair):
+    order = _compiled_order(spec, state)
+    a, b = sorted(order[j] for j in pair)
+    return state.transitions[a], state.transitions[b]
+
+
+def _show(directions, values) -> str:
+    return ", ".join(f"{d} {v}" for d, v in zip(directions, values))
+
+
+def _describe(prop) -> str:
+    from ..lang.printer import _Printer
+    p = _Printer()
+    p.item(prop)
+    return p.lines[0].text.replace("assert ", "", 1)
+
+
+MAX_READINGS = 2_000_000     # per module: beyond this the exhaustive checks would take minutes
+
+
+def domain_size(spec: m.Spec, module: m.Module) -> int:
+    size = 1
+    for name in module.uses:
+        s = spec.sensor(name)
+        if s.kind == "compass":
+            size *= len(spec.direction_names) + 1
+        else:
+            levels = len(s.levels) if s.kind == "distance" else len(m.LANDMARK_LEVELS)
+            size *= levels ** spec.value(s.count)
+    return size * len(module.states)
+
+
+def verify(spec: m.Spec, arbiter: str | None = None) -> tuple[list[Diagnostic], Stats]:
+    """Exhaustive guard checks and the spec's properties; see the module docstring."""
+    for mod in spec.modules:
+        n = domain_size(spec, mod)
+        if n > MAX_READINGS:
+            return [Diagnostic(WARNING, f"module `{mod.name}` meets {n:,} combinations of state and "
+                                        f"sensor levels: too many to check exhaustively, so its guards "
+                                        f"and the spec's properties are not verified", mod.span,
+                               "fewer elements or levels per sensor bring it under "
+                               f"{MAX_READINGS:,}")], Stats()
+    v = _Verifier(spec)
+    return v.run(arbiter), v.stats
