@@ -88,14 +88,14 @@ def test_garbage_through_the_console_script(tmp_path):
 
 # ---------------------------------------------------------------- no input gives a traceback
 
-def _diagnose_text(tmp_path, text):
+def _diagnose_text(tmp_path, text, exhaustive=False):
     from pfc.check import check_spec
     from pfc.lang.loader import load
     path = write(tmp_path, text, "fuzz.pf")
     loaded = load(path)
     ds = list(loaded.diagnostics)
     if loaded.spec is not None and not ds:
-        ds = check_spec(loaded.spec)
+        ds = check_spec(loaded.spec, exhaustive)
     lines = text.count("\n") + 1
     for d in ds:
         if d.span is not None:
@@ -111,9 +111,7 @@ def test_every_truncation_of_an_example_is_handled(tmp_path, path):
         _diagnose_text(tmp_path, text[:cut])
 
 
-@settings(max_examples=150, deadline=None)
-@given(st.data())
-def test_token_mutations_of_the_paper_spec_are_handled(tmp_path_factory, data):
+def _mutate(data):
     text = (ROOT / "specs/quadruped.pf").read_text()
     words = text.split(" ")
     for _ in range(data.draw(st.integers(1, 4))):
@@ -130,7 +128,20 @@ def test_token_mutations_of_the_paper_spec_are_handled(tmp_path_factory, data):
             words[i] = str(data.draw(st.sampled_from([10 ** 30, -10 ** 30, 0, -1, 99999])))
         else:
             words[i] = data.draw(st.text(min_size=1, max_size=3))
-    _diagnose_text(tmp_path_factory.mktemp("fuzz"), " ".join(words))
+    return " ".join(words)
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.data())
+def test_token_mutations_of_the_paper_spec_are_handled(tmp_path_factory, data):
+    _diagnose_text(tmp_path_factory.mktemp("fuzz"), _mutate(data))
+
+
+@settings(max_examples=15, deadline=None)
+@given(st.data())
+def test_exhaustive_checks_survive_mutated_specs(tmp_path_factory, data):
+    """Mutations that still check (a swapped number, a dropped transition) go through verification."""
+    _diagnose_text(tmp_path_factory.mktemp("fuzz"), _mutate(data), exhaustive=True)
 
 
 def test_huge_values_are_rejected_not_looped_over(tmp_path):

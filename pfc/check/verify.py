@@ -46,6 +46,10 @@ class Stats:
     readings: int = 0          # (state, reading) pairs tried per module
     configurations: int = 0    # abstract configurations reached
     combinations: int = 0      # module-outcome combinations examined for properties
+    counterexamples: list = None   # one dict per failed property, replayable (see `replay`)
+
+    def __post_init__(self):
+        self.counterexamples = []
 
 
 class _Verifier:
@@ -173,7 +177,7 @@ class _Verifier:
         t = self.t
         posts = {kp: sorted({q for q, _, _ in outs}) for kp, outs in self.outcomes.items()}
         start = (t.INITIAL_MODE, tuple(t.INITIAL_STATES), False, frozenset())
-        seen, frontier, decisions = {start}, [start], set()
+        seen, frontier, decisions = {start}, [start], {}
         advance = t.MISSION[2] if t.MISSION else None
         # The receivers of the mission's landmark sensor see only the leg's landmark, so a goal
         # event carrying their ID always names the target: it ends the leg or the mission.
@@ -184,7 +188,7 @@ class _Verifier:
         while frontier:
             mode, states, done, pending = frontier.pop()
             for m2 in sorted(self.mode_chains(mode, pending, states)):
-                decisions.add((m2, states, done))
+                decisions.setdefault((m2, states, done), (mode, pending))
                 on = t.MODES_ON[m2]
                 for choice in itertools.product(*(posts[(k, states[k])] for k in on)):
                     new = list(states)
@@ -202,7 +206,7 @@ class _Verifier:
                                 seen.add(nxt)
                                 frontier.append(nxt)
         self.stats.configurations = len(seen)
-        return sorted(decisions)
+        return dict(sorted(decisions.items(), key=lambda x: (x[0][0], x[0][1], x[0][2])))
 
     # ------------------------------------------------------------ 3. properties
     def property_key(self, prop):
@@ -227,7 +231,7 @@ class _Verifier:
         never = isinstance(prop, m.NeverSelects)
         guard = None if never else getattr(t, f"_g{self.low.property_guards[i]}")
         wanted = None if never else frozenset(self.low.directions.index(d) for d in prop.directions)
-        for mode, states, done in decisions:
+        for (mode, states, done), before in decisions.items():
             if done:
                 continue            # the mission is over: the controller only says Stop
             on = t.MODES_ON[mode]
@@ -257,7 +261,8 @@ class _Verifier:
                         continue
                     bad = self.breaks(never, d, guard, rule, witness, free, post)
                     if bad is not None:
-                        return self.counterexample(prop, mode, post, on, combo, f, d, bad)
+                        return self.counterexample(prop, mode, post, on, combo, f, d, bad,
+                                                   {"mode": before[0], "pending": before[1], "states": states})
         return None
 
     def breaks(self, never, d, guard, rule, witness, free, post):
@@ -279,8 +284,12 @@ class _Verifier:
                 return select(vectors[k], self.t.FRONT_ORDER)
         return None
 
-    def counterexample(self, prop, mode, post, on, combo, f, d, reading):
+    def counterexample(self, prop, mode, post, on, combo, f, d, reading, before):
         t, low = self.t, self.low
+        case = {"property": prop, "before": before, "mode": mode, "states": tuple(post),
+                "levels": reading, "selects": low.directions[d]}
+        self.stats.counterexamples.append(case)
+        replayed = replay(self.t, self.low, case, self.arbiter)
         notes = [f"mode {t.MODES[mode]}; " + ", ".join(
             f"{t.MODULES[k]} in {t.STATE_NAMES[k][post[k]]}" for k in range(len(t.MODULES)))]
         notes.append("levels: " + self.show_levels(reading))
@@ -288,6 +297,12 @@ class _Verifier:
             notes.append(f"vector {t.MODULES[k]}: " + _show(low.directions, key[1]))
         notes.append("F: " + _show(low.directions, f))
         notes.append(f"selects {low.directions[d]}")
+        if replayed.direction == low.directions[d] and replayed.mode == t.MODES[mode]:
+            notes.append("confirmed: the compiled controller, put in this situation, selects "
+                         f"{replayed.direction} ({replayed.behavior})")
+        else:
+            notes.append("not reproduced by the compiled controller: the reachability analysis "
+                         "over-approximates, so this situation may not arise")
         return Diagnostic(ERROR, f"property fails: {_describe(prop)}", prop.span,
                           "the selected direction breaks it in a reachable situation", tuple(notes))
 
@@ -373,6 +388,43 @@ def _describe(prop) -> str:
     p = _Printer()
     p.item(prop)
     return p.lines[0].text.replace("assert ", "", 1)
+
+
+def concrete_readings(low, levels: dict, bearing: int = 0) -> dict:
+    """Readings in real units that the controller classifies into these levels."""
+    readings = {}
+    for k, s in enumerate(low.sensors):
+        value = levels.get(k)
+        if s["kind"] == "compass":
+            peak = value if value is not None else 0
+            readings[s["name"]] = (low.angles[peak] + bearing) % 360
+        elif s["kind"] == "distance":
+            cuts = s["thresholds"]
+            chosen = value if value is not None else (0,) * s["count"]
+            readings[s["name"]] = [cuts[j] - 1 if j < len(cuts) else cuts[-1] + 10 for j in chosen]
+        else:
+            chosen = value if value is not None else (0,) * s["count"]
+            readings[s["name"]] = [None if j == 0 else {"beam": ("wide", "short")[j - 1], "id": 1}
+                                   for j in chosen]
+    return readings
+
+
+def replay(tables, low, case, arbiter):
+    """Put a fresh compiled controller in the counterexample's situation and step it once."""
+    from ..runtime.engine import Engine
+
+    compass = [k for k, s in enumerate(low.sensors) if s["kind"] == "compass"]
+    aimed = any(case["levels"].get(k) is not None for k in compass)
+    # the leg to landmark 1, bearing 0 when the situation has a leg bearing at all
+    controller = type("Checked", (Engine,), {"TABLES": tables})(
+        {"route": [0, 1], "bearings": {"0-1": 0} if aimed else {}}, arbiter)
+    before = case["before"]
+    controller.mode = before["mode"]
+    controller.pending = before["pending"]
+    controller.states = list(before["states"])
+    controller.counters = [[0] * len(tables.TRANSITIONS[k][s]) for k, s in enumerate(controller.states)]
+    controller.mode_counters = [0] * len(tables.MODE_TRANSITIONS[controller.mode])
+    return controller.step(concrete_readings(low, case["levels"]))
 
 
 MAX_READINGS = 2_000_000     # per module: beyond this the exhaustive checks would take minutes
