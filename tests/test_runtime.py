@@ -61,6 +61,12 @@ def test_every_row_of_table_1_under_every_stride_class(direction, k):
     assert d.behavior == TABLE_1[direction][k]
 
 
+def test_the_compiled_table_matches_table_1_for_all_eight_directions():
+    from quadruped import tables
+    for i, direction in enumerate(tables.DIRECTIONS):
+        assert [tables.COMMANDS[c] for c in tables.DECIDE[i]] == TABLE_1[direction], direction
+
+
 def test_paper_example_front_with_right_stride_much_larger_is_left_turn():
     ctl = Controller(MISSION)
     ctl.strides = [2, 9]
