@@ -176,5 +176,63 @@ def graph(spec, only, fmt, output):
         click.echo(f"wrote {output}")
 
 
+def _load_world(path: str):
+    from .diagnostics import render_all
+    from .sim.world import WorldError, load_world
+
+    try:
+        return load_world(path)
+    except WorldError as e:
+        unreadable = [d for d in e.diagnostics if d.span is None]
+        if unreadable:
+            _fail_usage(unreadable[0].message)
+        try:
+            with open(path, encoding="utf-8") as f:
+                source = f.read()
+        except OSError:
+            source = None
+        click.echo(render_all(e.diagnostics, {path: source} if source is not None else {}), err=True)
+        click.echo(f"{path}: {len(e.diagnostics)} error(s)", err=True)
+        sys.exit(EXIT_INVALID)
+
+
+@main.command()
+@click.argument("spec", type=click.Path(dir_okay=False))
+@click.option("--world", "world_path", required=True, type=click.Path(dir_okay=False), help="A world file (YAML).")
+@click.option("--headless", is_flag=True, help="No view: run as fast as possible.")
+@click.option("--json", "as_json", is_flag=True, help="Print the run's metrics as JSON.")
+@click.option("--trace", type=click.Path(dir_okay=False), help="Write every tick as a JSON line here.")
+@click.option("--arbiter", type=click.Choice(["potential", "subsumption"]), help="Default: the spec's.")
+@click.option("--seed", type=int, default=0, show_default=True, help="Seed of all the simulated noise.")
+@click.option("--max-time", type=float, default=300.0, show_default=True, help="Simulated seconds at most.")
+def sim(spec, world_path, headless, as_json, trace, arbiter, seed, max_time):
+    """Simulate SPEC's compiled controller driving the robot through a world."""
+    import json
+
+    from .sim.engine import compiled_controller, run
+
+    loaded, _, ok = _load_checked(spec)
+    if not ok:
+        sys.exit(EXIT_INVALID)
+    world = _load_world(world_path)
+    if not headless:
+        click.echo("pfc: the live view is not built yet; running headless", err=True)
+    package = compiled_controller(loaded.spec, loaded.sources)
+    out = open(trace, "w", encoding="utf-8") if trace else None
+    try:
+        metrics, _ = run(package, world, seed=seed, arbiter=arbiter, max_time=max_time, trace=out)
+    finally:
+        if out:
+            out.close()
+    if as_json:
+        click.echo(json.dumps(metrics))
+    else:
+        verdict = "reached the goal" if metrics["reached_goal"] else "did not reach the goal"
+        click.echo(f"{world.name}: {verdict} in {metrics['time_s']:g} s ({metrics['ticks']} ticks), "
+                   f"{metrics['collisions']} collisions, path {metrics['path_length_cm']:g} cm, "
+                   f"min clearance {metrics['min_clearance_cm']} cm, {metrics['reversals']} reversals, "
+                   f"final mode {metrics['final_mode']}, arbiter {metrics['arbiter']}, seed {seed}")
+
+
 if __name__ == "__main__":
     main()

@@ -43,6 +43,8 @@ GUARDED = (
 )
 SENSOR_MOUNTS = [(-90, -60, -30, 0, 30, 60, 90, 180), (), (-90, -45, -20, 0, 20, 45, 90)]
 LEVEL_NAMES = [('danger', 'near', 'mid', 'far'), ('none', 'wide', 'short'), ('none', 'wide', 'short')]
+SENSOR_RANGES = [(10, 80), None, None]   # declared range, or None
+SENSOR_RESOLUTIONS = [None, 45, None]   # compass step, or None
 
 COMMANDS = ['GoForward', 'GoBack', 'LeftTurn', 'RightTurn', 'BackLeftTurn', 'BackRightTurn', 'GoHold',
  'BackHold', 'LeftRotate', 'RightRotate', 'Stop']

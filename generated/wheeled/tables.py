@@ -39,6 +39,8 @@ GUARDED = (
 )
 SENSOR_MOUNTS = [(90, 0, -90)]
 LEVEL_NAMES = [('near', 'mid', 'far')]
+SENSOR_RANGES = [(5, 150)]   # declared range, or None
+SENSOR_RESOLUTIONS = [None]   # compass step, or None
 
 COMMANDS = ['Forward', 'VeerLeft', 'VeerRight', 'Cruise', 'SpinLeft', 'SpinRight', 'Reverse', 'Stop']
 GAITS = [('crawl', 'forward', 0), ('crawl', 'forward', 0), ('crawl', 'forward', 0), ('crawl', 'forward', 0),

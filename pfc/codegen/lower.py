@@ -226,6 +226,8 @@ class _Lower:
                 "thresholds": tuple(v(lv.below) for lv in s.levels if lv.below is not None),
                 # receivers nearest the front first: who names the landmark on a tie
                 "order": tuple(sorted(range(count), key=lambda i: (abs(mounts[i]) if mounts else 0, i))),
+                "range": tuple(v(x) for x in s.range) if s.range else None,
+                "resolution": v(s.resolution) if s.resolution is not None else None,
                 "src": _src(s.span, self.root_dir),
             })
 

@@ -1,0 +1,130 @@
+"""2-D geometry for the simulator: rays, the robot's footprint, clearances.
+
+World coordinates are centimetres, x to the right, y up. A compass bearing b points along
+(sin b, cos b): 0 is +y and 90 is +x, clockwise, as in the world schema. Segments are
+(x0, y0, x1, y1) tuples; a uniform grid keeps the per-tick work to the walls nearby.
+"""
+
+from __future__ import annotations
+
+import math
+
+
+def direction(bearing: float) -> tuple[float, float]:
+    r = math.radians(bearing)
+    return math.sin(r), math.cos(r)
+
+
+class Grid:
+    """Segments bucketed by the cells their bounding boxes touch."""
+
+    def __init__(self, segments, cell: float = 50.0):
+        self.cell = cell
+        self.cells: dict[tuple[int, int], list[int]] = {}
+        self.segments = list(segments)
+        for i, (x0, y0, x1, y1) in enumerate(self.segments):
+            for cx in range(int(min(x0, x1) // cell), int(max(x0, x1) // cell) + 1):
+                for cy in range(int(min(y0, y1) // cell), int(max(y0, y1) // cell) + 1):
+                    self.cells.setdefault((cx, cy), []).append(i)
+
+    def near(self, x: float, y: float, radius: float):
+        """Segments that may lie within `radius` of (x, y), each once, in a fixed order."""
+        c = self.cell
+        found = set()
+        for cx in range(int((x - radius) // c), int((x + radius) // c) + 1):
+            for cy in range(int((y - radius) // c), int((y + radius) // c) + 1):
+                found.update(self.cells.get((cx, cy), ()))
+        return [self.segments[i] for i in sorted(found)]
+
+
+def cast(segments, x: float, y: float, dx: float, dy: float, max_range: float) -> float:
+    """Distance along the ray to the first segment, or `max_range` when nothing is nearer."""
+    best = max_range
+    for x0, y0, x1, y1 in segments:
+        ex, ey = x1 - x0, y1 - y0
+        denom = dx * ey - dy * ex
+        if denom == 0:
+            continue
+        qx, qy = x0 - x, y0 - y
+        t = (qx * ey - qy * ex) / denom           # along the ray
+        if t < 0 or t >= best:
+            continue
+        u = (qx * dy - qy * dx) / denom           # along the segment
+        if 0 <= u <= 1:
+            best = t
+    return best
+
+
+def corners(x: float, y: float, heading: float, size) -> list[tuple[float, float]]:
+    w, length = size
+    fx, fy = direction(heading)
+    rx, ry = fy, -fx                                # to the robot's right
+    hw, hl = w / 2, length / 2
+    return [(x + fx * a + rx * b, y + fy * a + ry * b) for a, b in ((hl, hw), (hl, -hw), (-hl, -hw), (-hl, hw))]
+
+
+def _cross(ax, ay, bx, by, cx, cy):
+    return (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
+
+
+def segments_cross(a, b, c, d) -> bool:
+    d1 = _cross(c[0], c[1], d[0], d[1], a[0], a[1])
+    d2 = _cross(c[0], c[1], d[0], d[1], b[0], b[1])
+    d3 = _cross(a[0], a[1], b[0], b[1], c[0], c[1])
+    d4 = _cross(a[0], a[1], b[0], b[1], d[0], d[1])
+    return (d1 > 0) != (d2 > 0) and (d3 > 0) != (d4 > 0)
+
+
+def inside(px: float, py: float, polygon) -> bool:
+    hit = False
+    n = len(polygon)
+    for i in range(n):
+        x0, y0 = polygon[i]
+        x1, y1 = polygon[(i + 1) % n]
+        if (y0 > py) != (y1 > py) and px < x0 + (py - y0) * (x1 - x0) / (y1 - y0):
+            hit = not hit
+    return hit
+
+
+def footprint_hits(segments, obstacles, x: float, y: float, heading: float, size) -> bool:
+    """Does the footprint at this pose touch a segment, or sit inside an obstacle?"""
+    reach = math.hypot(*size) / 2               # no segment farther than this from the centre can touch
+    close = [s for s in segments if point_segment(x, y, *s) <= reach]
+    if not close:
+        return any(inside(x, y, ob) for ob in obstacles)
+    box = corners(x, y, heading, size)
+    edges = list(zip(box, box[1:] + box[:1]))
+    for x0, y0, x1, y1 in close:
+        if inside(x0, y0, box) or inside(x1, y1, box):
+            return True
+        for a, b in edges:
+            if segments_cross(a, b, (x0, y0), (x1, y1)):
+                return True
+    return any(inside(x, y, ob) for ob in obstacles)
+
+
+def point_segment(px, py, x0, y0, x1, y1) -> float:
+    ex, ey = x1 - x0, y1 - y0
+    length2 = ex * ex + ey * ey
+    t = 0.0 if length2 == 0 else max(0.0, min(1.0, ((px - x0) * ex + (py - y0) * ey) / length2))
+    return math.hypot(px - (x0 + t * ex), py - (y0 + t * ey))
+
+
+def clearance(segments, x: float, y: float, heading: float, size) -> float:
+    """The gap between the footprint and the nearest segment (0 when touching)."""
+    box = corners(x, y, heading, size)
+    edges = list(zip(box, box[1:] + box[:1]))
+    reach = math.hypot(*size) / 2
+    best = math.inf
+    for x0, y0, x1, y1 in sorted(segments, key=lambda s: point_segment(x, y, *s)):
+        if point_segment(x, y, x0, y0, x1, y1) - reach >= best:
+            break                                # sorted by centre distance: none nearer follows
+        if inside(x0, y0, box) or inside(x1, y1, box):
+            return 0.0
+        for a, b in edges:
+            if segments_cross(a, b, (x0, y0), (x1, y1)):
+                return 0.0
+            best = min(best, point_segment(a[0], a[1], x0, y0, x1, y1))
+        best = min(best, min(point_segment(x0, y0, a[0], a[1], b[0], b[1]) for a, b in edges),
+                   min(point_segment(x1, y1, a[0], a[1], b[0], b[1]) for a, b in edges))
+    return best

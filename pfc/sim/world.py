@@ -1,0 +1,284 @@
+"""World files (YAML, the schema of DESIGN.md section 7) → a validated `World`.
+
+The YAML is composed into nodes, not loaded into plain values, so every error can name
+the file, the line and column, and the key path (`obstacles[2].box`). All problems of a
+file are reported in one run.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import yaml
+
+from ..diagnostics import ERROR, Diagnostic, did_you_mean
+from ..model import Span
+
+DEFAULT_WIDE_RADIUS = 150.0     # cm: a landmark's wide beam on the floor (Fig. 1, ours)
+DEFAULT_SHORT_RADIUS = 20.0     # cm: the narrow beam straight down
+FOOTPRINT = (23.0, 30.0)        # cm: the robot's width and length (sec. 2.3)
+
+
+@dataclass(frozen=True)
+class Landmark:
+    id: int
+    at: tuple[float, float]
+    wide_radius: float
+    short_radius: float
+
+
+@dataclass(frozen=True)
+class World:
+    name: str
+    size: tuple[float, float]
+    segments: tuple[tuple[float, float, float, float], ...]   # every wall edge, the border included
+    walls: tuple[tuple[tuple[float, float], ...], ...]
+    obstacles: tuple[tuple[tuple[float, float], ...], ...]   # polygons (boxes become 4 corners)
+    landmarks: tuple[Landmark, ...]
+    start: tuple[float, float]
+    heading: float                                          # compass degrees: 0 = +y, clockwise
+    mission: dict = field(default_factory=dict)
+
+    def landmark(self, id_: int) -> Landmark | None:
+        return next((lm for lm in self.landmarks if lm.id == id_), None)
+
+
+class WorldError(Exception):
+    def __init__(self, diagnostics: list[Diagnostic]):
+        super().__init__("; ".join(d.message for d in diagnostics))
+        self.diagnostics = diagnostics
+
+
+class _Reader:
+    def __init__(self, path: str):
+        self.path = path
+        self.out: list[Diagnostic] = []
+
+    def span(self, node) -> Span:
+        mark = node.start_mark
+        end = node.end_mark if node.end_mark.line == mark.line else None
+        return Span(self.path, mark.line + 1, mark.column + 1, mark.line + 1,
+                    (end.column + 1) if end else mark.column + 2)
+
+    def error(self, node, where: str, message: str, hint: str | None = None):
+        self.out.append(Diagnostic(ERROR, f"{where}: {message}" if where else message, self.span(node), hint))
+
+    # ------------------------------------------------------------ typed getters
+    def mapping(self, node, where, keys: dict[str, bool]) -> dict | None:
+        """{key: value node} of a mapping, reporting unknown and missing keys (keys: name → required)."""
+        if not isinstance(node, yaml.MappingNode):
+            self.error(node, where, "expected a mapping of keys to values")
+            return None
+        found = {}
+        for k, v in node.value:
+            name = k.value if isinstance(k, yaml.ScalarNode) else None
+            if name not in keys:
+                self.error(k, where, f"unknown key `{name}`", did_you_mean(str(name), keys) or
+                           f"the keys here are {', '.join(keys)}")
+            elif name in found:
+                self.error(k, where, f"`{name}` is given twice")
+            else:
+                found[name] = v
+        for name, required in keys.items():
+            if required and name not in found:
+                self.error(node, where, f"missing key `{name}`")
+        return found
+
+    def number(self, node, where, positive=False) -> float | None:
+        if not isinstance(node, yaml.ScalarNode) or node.tag not in (
+                "tag:yaml.org,2002:int", "tag:yaml.org,2002:float"):
+            self.error(node, where, f"expected a number, not `{getattr(node, 'value', '...')}`"
+                       if isinstance(node, yaml.ScalarNode) else "expected a number")
+            return None
+        try:
+            value = float(yaml.safe_load(node.value) if node.tag.endswith("float") else int(node.value, 0))
+        except (ValueError, TypeError):
+            self.error(node, where, f"expected a number, not `{node.value}`")
+            return None
+        if not math.isfinite(value):
+            self.error(node, where, f"`{node.value}` is not a finite number")
+            return None
+        if positive and value <= 0:
+            self.error(node, where, f"must be positive, not {node.value}")
+            return None
+        return value
+
+    def integer(self, node, where) -> int | None:
+        if not isinstance(node, yaml.ScalarNode) or node.tag != "tag:yaml.org,2002:int":
+            self.error(node, where, f"expected a whole number, not `{getattr(node, 'value', '...')}`")
+            return None
+        return int(node.value, 0)
+
+    def sequence(self, node, where, min_len=0) -> list | None:
+        if not isinstance(node, yaml.SequenceNode):
+            self.error(node, where, "expected a list")
+            return None
+        if len(node.value) < min_len:
+            self.error(node, where, f"expected at least {min_len} entries, not {len(node.value)}")
+            return None
+        return node.value
+
+    def point(self, node, where) -> tuple[float, float] | None:
+        items = self.sequence(node, where)
+        if items is None:
+            return None
+        if len(items) != 2:
+            self.error(node, where, f"a point is [x, y], not {len(items)} numbers")
+            return None
+        x, y = (self.number(v, where) for v in items)
+        return None if x is None or y is None else (x, y)
+
+
+def load_world(path: str, text: str | None = None) -> World:
+    """Read and validate a world file; raises WorldError with every problem found."""
+    if text is None:
+        try:
+            with open(path, encoding="utf-8") as f:
+                text = f.read()
+        except OSError as e:
+            raise WorldError([Diagnostic(ERROR, f"{path}: cannot read: {e.strerror}", None)]) from e
+        except UnicodeDecodeError as e:
+            raise WorldError([Diagnostic(ERROR, f"{path}: not UTF-8 text", None)]) from e
+    r = _Reader(path)
+    try:
+        root = yaml.compose(text, Loader=yaml.SafeLoader)
+    except yaml.YAMLError as e:
+        mark = getattr(e, "problem_mark", None) or getattr(e, "context_mark", None)
+        line, col = (mark.line + 1, mark.column + 1) if mark else (1, 1)
+        raise WorldError([Diagnostic(ERROR, f"not valid YAML: {getattr(e, 'problem', None) or e}",
+                                     Span(path, line, col, line, col + 1))]) from None
+    if root is None:
+        raise WorldError([Diagnostic(ERROR, "the world file is empty", Span(path, 1, 1, 1, 2))])
+    top = r.mapping(root, "", {"name": False, "size": True, "walls": False, "obstacles": False,
+                               "landmarks": True, "start": True, "mission": False})
+    if top is None:
+        raise WorldError(r.out)
+    name = top["name"].value if "name" in top and isinstance(top["name"], yaml.ScalarNode) else path
+    size = None
+    if "size" in top:
+        items = r.sequence(top["size"], "size")
+        if items is not None and len(items) != 2:
+            r.error(top["size"], "size", "expected [width, length]")
+        elif items is not None:
+            w, h = (r.number(v, "size", positive=True) for v in items)
+            size = (w, h) if w and h else None
+
+    walls = []
+    for i, wall in enumerate(r.sequence(top["walls"], "walls") or [] if "walls" in top else []):
+        where = f"walls[{i}]"
+        points = r.sequence(wall, where, min_len=2)
+        if points is not None:
+            pts = [r.point(p, f"{where}[{j}]") for j, p in enumerate(points)]
+            if all(pts):
+                walls.append(tuple(pts))
+
+    obstacles = []
+    for i, ob in enumerate(r.sequence(top["obstacles"], "obstacles") or [] if "obstacles" in top else []):
+        where = f"obstacles[{i}]"
+        keys = r.mapping(ob, where, {"box": False, "polygon": False})
+        if keys is None:
+            continue
+        if len(keys) != 1:
+            r.error(ob, where, "give exactly one of `box` or `polygon`")
+            continue
+        if "box" in keys:
+            items = r.sequence(keys["box"], where + ".box")
+            if items is None:
+                continue
+            if len(items) != 4:
+                r.error(keys["box"], where + ".box", "a box is [x_min, y_min, x_max, y_max]")
+                continue
+            x0, y0, x1, y1 = (r.number(v, where + ".box") for v in items)
+            if None in (x0, y0, x1, y1):
+                continue
+            if not (x0 < x1 and y0 < y1):
+                r.error(keys["box"], where + ".box", "x_min < x_max and y_min < y_max are needed")
+                continue
+            obstacles.append(((x0, y0), (x1, y0), (x1, y1), (x0, y1)))
+        else:
+            points = r.sequence(keys["polygon"], where + ".polygon", min_len=3)
+            if points is not None:
+                pts = [r.point(p, f"{where}.polygon[{j}]") for j, p in enumerate(points)]
+                if all(pts):
+                    obstacles.append(tuple(pts))
+
+    landmarks, ids = [], {}
+    for i, lm in enumerate(r.sequence(top["landmarks"], "landmarks") or [] if "landmarks" in top else []):
+        where = f"landmarks[{i}]"
+        keys = r.mapping(lm, where, {"id": True, "at": True, "wide_radius": False, "short_radius": False})
+        if not keys or "id" not in keys or "at" not in keys:
+            continue
+        id_ = r.integer(keys["id"], where + ".id")
+        at = r.point(keys["at"], where + ".at")
+        wide = r.number(keys["wide_radius"], where + ".wide_radius", True) if "wide_radius" in keys else DEFAULT_WIDE_RADIUS
+        short = r.number(keys["short_radius"], where + ".short_radius", True) if "short_radius" in keys else DEFAULT_SHORT_RADIUS
+        if id_ is None or at is None or wide is None or short is None:
+            continue
+        if id_ in ids:
+            r.error(keys["id"], where + ".id", f"landmark ID {id_} is used twice", f"the first is landmarks[{ids[id_]}]")
+            continue
+        if short >= wide:
+            r.error(lm, where, f"short_radius {short:g} must be smaller than wide_radius {wide:g}")
+            continue
+        ids[id_] = i
+        landmarks.append(Landmark(id_, at, wide, short))
+
+    start, heading = None, 0.0
+    if "start" in top:
+        keys = r.mapping(top["start"], "start", {"at": True, "heading": False})
+        if keys and "at" in keys:
+            start = r.point(keys["at"], "start.at")
+            heading = r.number(keys["heading"], "start.heading") if "heading" in keys else 0.0
+
+    mission = {}
+    if "mission" in top:
+        keys = r.mapping(top["mission"], "mission", {"route": True, "bearings": False})
+        if keys and "route" in keys:
+            route = []
+            for j, node in enumerate(r.sequence(keys["route"], "mission.route", min_len=1) or []):
+                v = r.integer(node, f"mission.route[{j}]")
+                if v is not None and v not in ids:
+                    r.error(node, f"mission.route[{j}]", f"no landmark has ID {v}",
+                            f"the landmarks are {', '.join(map(str, ids)) or 'none'}")
+                elif v is not None:
+                    route.append(v)
+            bearings = {}
+            if "bearings" in keys:
+                bnode = keys["bearings"]
+                if not isinstance(bnode, yaml.MappingNode):
+                    r.error(bnode, "mission.bearings", 'expected a mapping like {"1-2": 0}')
+                else:
+                    for k, v in bnode.value:
+                        label = str(k.value)
+                        legs = {f"{a}-{b}" for a, b in zip(route, route[1:])}
+                        if label not in legs:
+                            r.error(k, "mission.bearings", f"`{label}` is not a leg of the route",
+                                    did_you_mean(label, legs) or f"the legs are {', '.join(sorted(legs)) or 'none'}")
+                        value = r.number(v, f"mission.bearings.{label}")
+                        if value is not None:
+                            bearings[label] = value
+            mission = {"route": route, "bearings": bearings}
+
+    world = None
+    if size and start and not r.out:
+        border = ((0, 0), (size[0], 0), (size[0], size[1]), (0, size[1]))
+        segments = _edges(border, closed=True)
+        for w in walls:
+            segments += _edges(w, closed=False)
+        for ob in obstacles:
+            segments += _edges(ob, closed=True)
+        world = World(name, size, tuple(segments), tuple(walls), tuple(obstacles), tuple(landmarks),
+                      start, heading, mission)
+        from .geometry import footprint_hits
+        if footprint_hits(world.segments, world.obstacles, start[0], start[1], heading, FOOTPRINT):
+            r.error(top["start"], "start", f"the robot's {FOOTPRINT[0]:g} x {FOOTPRINT[1]:g} cm footprint at "
+                    f"{start[0]:g}, {start[1]:g} overlaps a wall or an obstacle")
+    if r.out:
+        raise WorldError(r.out)
+    return world
+
+
+def _edges(points, closed: bool):
+    pts = list(points) + ([points[0]] if closed else [])
+    return [(a[0], a[1], b[0], b[1]) for a, b in zip(pts, pts[1:])]

@@ -1,0 +1,110 @@
+"""The simulator: worlds validated with positions, runs deterministic, walls never crossed,
+and the robot driven by the compiled package itself."""
+
+import json
+
+import pytest
+
+from pfc.lang.loader import load
+from pfc.sim.engine import METRIC_KEYS, Simulation, compiled_controller, run
+from pfc.sim.geometry import footprint_hits
+from pfc.sim.world import FOOTPRINT, WorldError, load_world
+
+from conftest import ROOT, run_pfc, write
+
+WORLDS = sorted((ROOT / "specs" / "worlds").glob("*.yaml"))
+
+
+@pytest.fixture(scope="module")
+def package(tmp_path_factory):
+    loaded = load(str(ROOT / "specs/quadruped.pf"))
+    return compiled_controller(loaded.spec, loaded.sources, str(tmp_path_factory.mktemp("pkg")))
+
+
+def test_the_simulated_robot_runs_the_compiled_package(package):
+    # the same files `pfc compile` writes, byte for byte
+    for name in ("engine.py", "pf.py", "tables.py"):
+        generated = (ROOT / "generated" / "quadruped" / name).read_text()
+        assert open(package.__path__[0] + "/" + name).read() == generated
+    assert package.Controller.__module__.startswith(package.__name__)
+
+
+@pytest.mark.parametrize("path", WORLDS, ids=lambda p: p.stem)
+def test_every_bundled_world_runs_headless_with_the_metrics_keys(path, package):
+    world = load_world(str(path))
+    for arbiter in ("potential", "subsumption"):
+        metrics, trail = run(package, world, seed=3, arbiter=arbiter, max_time=60)
+        assert tuple(metrics) == METRIC_KEYS
+        assert metrics["arbiter"] == arbiter and metrics["seed"] == 3
+        assert isinstance(metrics["reached_goal"], bool) and metrics["ticks"] > 0
+        assert metrics["time_s"] == pytest.approx(metrics["ticks"] * 0.2)
+        json.dumps(metrics)
+
+
+def test_same_seed_same_run_byte_for_byte(tmp_path):
+    outs = []
+    for i in range(2):
+        trace = tmp_path / f"t{i}.jsonl"
+        r = run_pfc("sim", "specs/quadruped.pf", "--world", "specs/worlds/t_junction.yaml", "--headless",
+                    "--json", "--seed", "7", "--max-time", "40", "--trace", str(trace))
+        assert r.returncode == 0, r.stderr
+        outs.append((r.stdout, trace.read_bytes()))
+    assert outs[0] == outs[1]
+    lines = outs[0][1].decode().splitlines()
+    assert len(lines) == json.loads(outs[0][0])["ticks"]
+    first = json.loads(lines[0])
+    assert set(first) == {"tick", "time_s", "x", "y", "heading", "readings", "decision", "collisions"}
+    assert first["decision"]["behavior"] == "GoForward"
+    other = run_pfc("sim", "specs/quadruped.pf", "--world", "specs/worlds/t_junction.yaml", "--headless",
+                    "--json", "--seed", "8", "--max-time", "40")
+    assert other.stdout != outs[0][0]          # the seed matters
+
+
+def test_walls_are_never_crossed_and_contacts_are_counted(package):
+    world = load_world(str(ROOT / "specs/worlds/paper_corridor.yaml"))
+    sim = Simulation(package, world, seed=1)
+    for _ in range(600):
+        sim.step()
+        assert 0 < sim.x < world.size[0] and 0 < sim.y < world.size[1]
+        assert not footprint_hits(world.segments, world.obstacles, sim.x, sim.y, sim.heading, FOOTPRINT)
+    assert sim.collisions >= 1                 # the literal Table 1 runs it into the first obstacle
+    assert sim.min_clear == 0.0 or sim.min_clear < 5
+
+
+def test_distance_sensors_see_a_wall_ahead(package, tmp_path):
+    world = load_world(write(tmp_path, "size: [200, 200]\nlandmarks: []\nstart: {at: [100, 150], heading: 0}\n", "w.yaml"))
+    sim = Simulation(package, world, seed=0)
+    near = sim.grid.near(sim.x, sim.y, 100)
+    r = sim.readings(near)
+    # the wall at y = 200 is 50 cm ahead of the front sensor; L and R walls 100 cm away: out of range
+    assert abs(r["dist"][3] - 50) < 5
+    assert r["dist"][0] == 81 and r["dist"][6] == 81
+    assert r["heading"] in (0, 45, 315)       # the compass reads in 45 degree sectors
+
+
+BAD_WORLDS = [
+    ("size: [100, -5]\nlandmarks: []\nstart: {at: [50, 50]}\n", 1, 13, "size: must be positive, not -5"),
+    ("size: [100, 100]\nlandmarks: [{id: 1, at: [1, .inf]}]\nstart: {at: [50, 50]}\n", 2, 29,
+     "landmarks[0].at: `.inf` is not a finite number"),
+    ("size: [100, 100]\nlandmarks: []\nstart: {at: [50, 50], heding: 0}\n", 3, 23, "start: unknown key `heding`"),
+    ("size: [100, 100]\nlandmarks: [{id: 1, at: [1, 2]}, {id: 1, at: [3, 4]}]\nstart: {at: [50, 50]}\n", 2, 39,
+     "landmarks[1].id: landmark ID 1 is used twice"),
+    ("size: [100, 100]\nlandmarks: [{id: 1, at: [1, 2]}]\nstart: {at: [50, 50]}\nmission: {route: [1, 7]}\n", 4, 22,
+     "mission.route[1]: no landmark has ID 7"),
+    ("size: [100, 100]\nobstacles: [{box: [40, 40, 60, 60]}]\nlandmarks: []\nstart: {at: [50, 50]}\n", 4, 8,
+     "start: the robot's 23 x 30 cm footprint at 50, 50 overlaps a wall or an obstacle"),
+    ("size: [100, 100\n", 2, 1, "not valid YAML"),
+    ("size: [a, 100]\nlandmarks: []\nstart: {at: [50, 50]}\n", 1, 8, "size: expected a number, not `a`"),
+    ("landmarks: []\nstart: {at: [50, 50]}\n", 1, 1, "missing key `size`"),
+]
+
+
+@pytest.mark.parametrize("text, line, col, message", BAD_WORLDS, ids=[m.split(":")[0] for *_, m in BAD_WORLDS])
+def test_bad_worlds_get_positioned_errors(tmp_path, text, line, col, message):
+    path = write(tmp_path, text, "w.yaml")
+    with pytest.raises(WorldError) as e:
+        load_world(path)
+    got = [(d.span.line, d.span.column, d.message) for d in e.value.diagnostics]
+    assert any(g[:2] == (line, col) and g[2].startswith(message) for g in got), got
+    r = run_pfc("sim", "specs/quadruped.pf", "--world", path, "--headless")
+    assert r.returncode == 1 and f"{path}:{line}:{col}: error:" in r.stderr and "Traceback" not in r.stderr
