@@ -215,12 +215,21 @@ def sim(spec, world_path, headless, as_json, trace, arbiter, seed, max_time):
     if not ok:
         sys.exit(EXIT_INVALID)
     world = _load_world(world_path)
-    if not headless:
-        click.echo("pfc: the live view is not built yet; running headless", err=True)
+    if not headless and not (sys.stdout.isatty() and sys.stdin.isatty()):
+        _fail_usage("the live view needs a terminal: add --headless to run without it")
     package = compiled_controller(loaded.spec, loaded.sources)
     out = open(trace, "w", encoding="utf-8") if trace else None
     try:
-        metrics, _ = run(package, world, seed=seed, arbiter=arbiter, max_time=max_time, trace=out)
+        if headless:
+            metrics, _ = run(package, world, seed=seed, arbiter=arbiter, max_time=max_time, trace=out)
+        else:
+            from .sim.engine import Simulation, trace_header
+            from .sim.view import SimSource, show
+            simulation = Simulation(package, world, seed, arbiter)
+            if out:
+                out.write(trace_header(simulation) + "\n")
+            show(SimSource(simulation, max_time, out), f"pfc sim {spec} on {world.name}, seed {seed}")
+            metrics = simulation.metrics()
     finally:
         if out:
             out.close()
@@ -232,6 +241,88 @@ def sim(spec, world_path, headless, as_json, trace, arbiter, seed, max_time):
                    f"{metrics['collisions']} collisions, path {metrics['path_length_cm']:g} cm, "
                    f"min clearance {metrics['min_clearance_cm']} cm, {metrics['reversals']} reversals, "
                    f"final mode {metrics['final_mode']}, arbiter {metrics['arbiter']}, seed {seed}")
+
+
+@main.command()
+@click.argument("trace", type=click.Path(dir_okay=False))
+def replay(trace):
+    """Play a `pfc sim --trace` file back in the live view."""
+    import json
+
+    try:
+        f = open(trace, encoding="utf-8")
+    except OSError as e:
+        _fail_usage(f"{trace}: cannot read: {e.strerror}")
+    with f:
+        try:
+            header = json.loads(f.readline())
+            if not isinstance(header, dict) or header.get("pfc_trace") != 1:
+                raise ValueError("no pfc trace header")
+        except ValueError:
+            click.echo(f"{trace}:1:1: error: not a pfc trace (its first line must be the header "
+                       "`pfc sim --trace` writes)", err=True)
+            sys.exit(EXIT_INVALID)
+        if not (sys.stdout.isatty() and sys.stdin.isatty()):
+            _fail_usage("replay needs a terminal")
+        from .sim.view import TraceSource, show
+        show(TraceSource(header, f), f"pfc replay {trace}")
+
+
+@main.command()
+@click.argument("spec", type=click.Path(dir_okay=False))
+@click.option("--world", "world_path", required=True, type=click.Path(dir_okay=False), help="A world file (YAML).")
+@click.option("--seeds", type=click.IntRange(1, 100_000), default=20, show_default=True, help="Runs per arbiter.")
+@click.option("--jobs", type=click.IntRange(1, 256), default=1, show_default=True, help="Parallel processes.")
+@click.option("--max-time", type=float, default=300.0, show_default=True, help="Simulated seconds per run.")
+@click.option("--json", "as_json", is_flag=True, help="Print the summary (and every run) as JSON.")
+@click.option("--plot", type=click.Path(dir_okay=False), help="Draw both arbiters' tracks to this PNG.")
+def compare(spec, world_path, seeds, jobs, max_time, as_json, plot):
+    """Run both arbiters over many seeds on one world and compare them."""
+    import json
+
+    from .sim import batch
+    from .sim.engine import compiled_controller
+
+    loaded, _, ok = _load_checked(spec)
+    if not ok:
+        sys.exit(EXIT_INVALID)
+    if loaded.spec.subsumption is None:
+        _fail_usage(f"{spec} declares no `subsumption` list to compare with")
+    world = _load_world(world_path)
+    package = compiled_controller(loaded.spec, loaded.sources)
+    if as_json:
+        results = batch.compare(package, world_path, seeds, jobs, max_time)
+    else:
+        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
+        with Progress("[progress.description]{task.description}", BarColumn(), MofNCompleteColumn(),
+                      TimeElapsedColumn(), transient=True) as bar:
+            task = bar.add_task(f"{world.name}: 2 arbiters x {seeds} seeds", total=2 * seeds)
+            results = batch.compare(package, world_path, seeds, jobs, max_time,
+                                    progress=lambda: bar.advance(task))
+    summary = batch.summarise(results)
+    if plot:
+        batch.plot(world, results, plot, f"{world.name}: {seeds} seeds per arbiter ({loaded.spec.path})")
+    if as_json:
+        click.echo(json.dumps({"world": world.name, "seeds": seeds, "summary": summary,
+                               "runs": [m for m, _ in results]}))
+        return
+    from rich.console import Console
+    from rich.table import Table
+
+    table = Table(title=f"{world.name}: PF vs subsumption, {seeds} seeds each")
+    table.add_column("")
+    for arbiter in summary:
+        table.add_column(arbiter, justify="right")
+    rows = [("success rate", "success_rate", "{:.0%}"), ("mean time (s)", "mean_time_s", "{:.1f}"),
+            ("median time (s)", "median_time_s", "{:.1f}"), ("collisions (mean)", "mean_collisions", "{:.2f}"),
+            ("path length (cm, mean)", "mean_path_length_cm", "{:.0f}"),
+            ("min clearance (cm, mean)", "mean_min_clearance_cm", "{:.1f}"),
+            ("reversals (mean)", "mean_reversals", "{:.1f}")]
+    for label, key, fmt in rows:
+        table.add_row(label, *("-" if summary[a][key] is None else fmt.format(summary[a][key]) for a in summary))
+    Console().print(table)
+    if plot:
+        click.echo(f"wrote {plot}")
 
 
 if __name__ == "__main__":

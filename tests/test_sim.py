@@ -51,6 +51,8 @@ def test_same_seed_same_run_byte_for_byte(tmp_path):
         outs.append((r.stdout, trace.read_bytes()))
     assert outs[0] == outs[1]
     lines = outs[0][1].decode().splitlines()
+    header = json.loads(lines.pop(0))
+    assert header["pfc_trace"] == 1 and header["seed"] == 7 and header["world"]["name"] == "t-junction"
     assert len(lines) == json.loads(outs[0][0])["ticks"]
     first = json.loads(lines[0])
     assert set(first) == {"tick", "time_s", "x", "y", "heading", "readings", "decision", "collisions"}

@@ -212,11 +212,20 @@ class Simulation:
                           sort_keys=True)
 
 
+def trace_header(sim: Simulation) -> str:
+    """The first line of a trace: enough for `pfc replay` to draw the run without its files."""
+    from .world import world_to_dict
+    return json.dumps({"pfc_trace": 1, "robot": sim.t.ROBOT, "seed": sim.seed, "arbiter": sim.arbiter,
+                       "period_s": sim.period, "world": world_to_dict(sim.world)}, sort_keys=True)
+
+
 def run(package, world: World, seed: int = 0, arbiter: str | None = None, max_time: float = 300.0,
         trace=None, profile: SimProfile = SimProfile()) -> tuple[dict, list]:
     """Run headless until the mission completes or `max_time` simulated seconds pass."""
     sim = Simulation(package, world, seed, arbiter, profile)
     limit = int(max_time / sim.period)
+    if trace is not None:
+        trace.write(trace_header(sim) + "\n")
     while sim.ticks < limit and not sim.done:
         readings, d = sim.step()
         if trace is not None:

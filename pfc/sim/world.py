@@ -262,14 +262,9 @@ def load_world(path: str, text: str | None = None) -> World:
 
     world = None
     if size and start and not r.out:
-        border = ((0, 0), (size[0], 0), (size[0], size[1]), (0, size[1]))
-        segments = _edges(border, closed=True)
-        for w in walls:
-            segments += _edges(w, closed=False)
-        for ob in obstacles:
-            segments += _edges(ob, closed=True)
-        world = World(name, size, tuple(segments), tuple(walls), tuple(obstacles), tuple(landmarks),
-                      start, heading, mission)
+        world = world_from_dict({"name": name, "size": size, "walls": walls, "obstacles": obstacles,
+                                 "landmarks": [lm.__dict__ for lm in landmarks], "start": start,
+                                 "heading": heading, "mission": mission})
         from .geometry import footprint_hits
         if footprint_hits(world.segments, world.obstacles, start[0], start[1], heading, FOOTPRINT):
             r.error(top["start"], "start", f"the robot's {FOOTPRINT[0]:g} x {FOOTPRINT[1]:g} cm footprint at "
@@ -277,6 +272,30 @@ def load_world(path: str, text: str | None = None) -> World:
     if r.out:
         raise WorldError(r.out)
     return world
+
+
+def world_to_dict(world: World) -> dict:
+    """The world as plain data (for trace headers, so a replay needs no world file)."""
+    return {"name": world.name, "size": list(world.size), "walls": [list(map(list, w)) for w in world.walls],
+            "obstacles": [list(map(list, o)) for o in world.obstacles],
+            "landmarks": [{"id": lm.id, "at": list(lm.at), "wide_radius": lm.wide_radius,
+                           "short_radius": lm.short_radius} for lm in world.landmarks],
+            "start": list(world.start), "heading": world.heading, "mission": world.mission}
+
+
+def world_from_dict(data: dict) -> World:
+    size = tuple(data["size"])
+    walls = tuple(tuple(map(tuple, w)) for w in data["walls"])
+    obstacles = tuple(tuple(map(tuple, o)) for o in data["obstacles"])
+    border = ((0, 0), (size[0], 0), (size[0], size[1]), (0, size[1]))
+    segments = _edges(border, closed=True)
+    for w in walls:
+        segments += _edges(w, closed=False)
+    for ob in obstacles:
+        segments += _edges(ob, closed=True)
+    return World(data["name"], size, tuple(segments), walls, obstacles,
+                 tuple(Landmark(lm["id"], tuple(lm["at"]), lm["wide_radius"], lm["short_radius"])
+                       for lm in data["landmarks"]), tuple(data["start"]), data["heading"], data.get("mission", {}))
 
 
 def _edges(points, closed: bool):

@@ -1,0 +1,107 @@
+"""`pfc compare`: both arbiters over many seeds, in parallel processes, summarised and plotted.
+
+Each job compiles nothing: the parent compiles the spec once into a package folder and the
+workers import it from there, so every run drives the same compiled code.
+"""
+
+from __future__ import annotations
+
+import os
+import statistics
+from concurrent.futures import ProcessPoolExecutor
+
+ARBITERS = ("potential", "subsumption")
+
+
+def _one(args):
+    package_root, package_name, world_path, seed, arbiter, max_time = args
+    import importlib
+    import sys
+
+    from .engine import run
+    from .world import load_world
+
+    if package_root not in sys.path:
+        sys.path.insert(0, package_root)
+    package = importlib.import_module(package_name)
+    metrics, trail = run(package, load_world(world_path), seed=seed, arbiter=arbiter, max_time=max_time)
+    return metrics, trail
+
+
+def compare(package, world_path: str, seeds: int, jobs: int = 1, max_time: float = 300.0, progress=None):
+    """[(metrics, trail)] for every (arbiter, seed), in a fixed order whatever the job count."""
+    root = os.path.dirname(package.__path__[0])
+    work = [(root, package.__name__, world_path, seed, arbiter, max_time)
+            for arbiter in ARBITERS for seed in range(seeds)]
+    results = []
+    if jobs <= 1:
+        for item in work:
+            results.append(_one(item))
+            if progress:
+                progress()
+        return results
+    with ProcessPoolExecutor(max_workers=jobs) as pool:
+        for result in pool.map(_one, work, chunksize=max(1, len(work) // (jobs * 8))):
+            results.append(result)
+            if progress:
+                progress()
+    return results
+
+
+def summarise(results) -> dict:
+    """Per arbiter: success rate and the means and medians the paper's comparison needs."""
+    out = {}
+    for arbiter in ARBITERS:
+        runs = [m for m, _ in results if m["arbiter"] == arbiter]
+        if not runs:
+            continue
+        times = [m["time_s"] for m in runs if m["reached_goal"]]
+        clear = [m["min_clearance_cm"] for m in runs if m["min_clearance_cm"] is not None]
+        out[arbiter] = {
+            "runs": len(runs),
+            "success_rate": round(sum(m["reached_goal"] for m in runs) / len(runs), 3),
+            "mean_time_s": round(statistics.fmean(times), 2) if times else None,
+            "median_time_s": round(statistics.median(times), 2) if times else None,
+            "mean_collisions": round(statistics.fmean(m["collisions"] for m in runs), 2),
+            "mean_path_length_cm": round(statistics.fmean(m["path_length_cm"] for m in runs), 1),
+            "mean_min_clearance_cm": round(statistics.fmean(clear), 1) if clear else None,
+            "mean_reversals": round(statistics.fmean(m["reversals"] for m in runs), 2),
+        }
+    return out
+
+
+def plot(world, results, path: str, title: str) -> None:
+    """Both arbiters' tracks over the world, side by side (like the paper's Fig. 10 and 11)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Circle, Polygon
+
+    w, h = world.size
+    fig, axes = plt.subplots(1, 2, figsize=(max(6.0, 2 * 8 * w / h + 1.5), 9), dpi=110, sharey=True)
+    for ax, arbiter in zip(axes, ARBITERS):
+        ax.set_title({"potential": "PF method", "subsumption": "subsumption"}[arbiter])
+        ax.add_patch(Polygon([(0, 0), (w, 0), (w, h), (0, h)], closed=True, fill=False, lw=2, ec="black"))
+        for wall in world.walls:
+            ax.plot([p[0] for p in wall], [p[1] for p in wall], color="black", lw=2)
+        for ob in world.obstacles:
+            ax.add_patch(Polygon(ob, closed=True, fc="0.55", ec="black"))
+        for lm in world.landmarks:
+            ax.add_patch(Circle(lm.at, lm.wide_radius, fc="gold", alpha=0.12, ec="goldenrod", ls="--"))
+            ax.add_patch(Circle(lm.at, lm.short_radius, fc="gold", alpha=0.5, ec="goldenrod"))
+            ax.annotate(f"LM {lm.id}", lm.at, ha="center", va="center", fontsize=9)
+        runs = [(m, t) for m, t in results if m["arbiter"] == arbiter]
+        for m, trail in runs:
+            xs, ys = zip(*trail)
+            ax.plot(xs, ys, lw=0.9, alpha=0.6, color="tab:blue" if m["reached_goal"] else "tab:red")
+        ok = sum(m["reached_goal"] for m, _ in runs)
+        ax.set_xlabel(f"x (cm) — {ok}/{len(runs)} reached the goal (blue); red did not")
+        ax.set_xlim(-10, w + 10)
+        ax.set_ylim(-10, h + 10)
+        ax.set_aspect("equal")
+        ax.plot(*world.start, marker="o", color="green")
+    axes[0].set_ylabel("y (cm)")
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)

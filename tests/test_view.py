@@ -1,0 +1,101 @@
+"""The live view, in a real terminal: tmux runs `pfc sim` and `pfc replay`, we read the screen."""
+
+import json
+import re
+import shutil
+import subprocess
+import time
+
+import pytest
+
+from conftest import ROOT, pfc_command
+
+pytestmark = pytest.mark.skipif(shutil.which("tmux") is None, reason="tmux is installed by .ci/run")
+
+
+class Terminal:
+    def __init__(self, name, command, cols=130, rows=40):
+        self.name = name
+        subprocess.run(["tmux", "kill-session", "-t", name], capture_output=True)
+        subprocess.run(["tmux", "new-session", "-d", "-s", name, "-x", str(cols), "-y", str(rows),
+                        "-c", str(ROOT), command], check=True)
+        # sizes set by resize-window, not by whichever client attaches
+        subprocess.run(["tmux", "set-option", "-t", name, "window-size", "manual"], capture_output=True)
+
+    def screen(self) -> str:
+        return subprocess.run(["tmux", "capture-pane", "-p", "-t", self.name],
+                              capture_output=True, text=True).stdout
+
+    def wait_for(self, pattern, timeout=20.0) -> str:
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            text = self.screen()
+            if re.search(pattern, text):
+                return text
+            time.sleep(0.1)
+        size = subprocess.run(["tmux", "display", "-p", "-t", self.name, "#{window_width}x#{window_height}"],
+                              capture_output=True, text=True).stdout.strip()
+        raise AssertionError(f"{pattern!r} never appeared in the {size} window:\n{self.screen()}")
+
+    def keys(self, *keys):
+        subprocess.run(["tmux", "send-keys", "-t", self.name, *keys], check=True)
+
+    def resize(self, cols, rows):
+        subprocess.run(["tmux", "resize-window", "-t", self.name, "-x", str(cols), "-y", str(rows)], check=True)
+
+    def close(self):
+        subprocess.run(["tmux", "kill-session", "-t", self.name], capture_output=True)
+
+
+def tick(text):
+    return int(re.search(r"tick (\d+)", text).group(1))
+
+
+def test_live_view_pause_step_resize_and_quit(tmp_path):
+    trace = tmp_path / "live.jsonl"
+    cmd = " ".join(pfc_command()) + f" sim specs/quadruped.pf --world specs/worlds/t_junction.yaml --trace {trace}"
+    term = Terminal("pfc-live", cmd + "; echo EXIT=$?; sleep 30")
+    try:
+        screen = term.wait_for(r"tick \d+")
+        for label in ("mode", "command", "strides", "Avoid", "Compass", "LMnavi", "F  FL   L  BL   B  BR   R  FR"):
+            assert label in screen, label
+        assert "#" in screen and "↑" in screen or re.search("[↑↗→↘↓↙←↖]", screen)
+        term.keys("Space")
+        paused = term.wait_for("paused")
+        time.sleep(0.4)
+        before = tick(term.screen())
+        assert tick(term.screen()) == before          # paused: time stands still
+        term.keys("n")
+        term.wait_for(rf"tick {before + 1}\b")
+        term.keys("n")
+        term.wait_for(rf"tick {before + 2}\b")
+        term.resize(50, 12)
+        term.wait_for("terminal too small: 50x12")
+        term.resize(130, 40)
+        term.wait_for(r"tick \d+.*\n(.*\n)*.*mode")
+        term.keys("q")
+        screen = term.wait_for("EXIT=0")
+        assert "did not reach the goal" in screen or "reached the goal" in screen
+        lines = trace.read_text().splitlines()
+        assert json.loads(lines[0])["pfc_trace"] == 1
+        assert len(lines) - 1 == before + 2 and json.loads(lines[-1])["tick"] == before + 2
+        assert "paused" in paused
+    finally:
+        term.close()
+
+
+def test_replay_plays_a_trace_back(tmp_path):
+    trace = tmp_path / "run.jsonl"
+    done = subprocess.run(pfc_command() + ["sim", "specs/quadruped.pf", "--world", "specs/worlds/narrow_passage.yaml",
+                                           "--headless", "--max-time", "20", "--trace", str(trace)],
+                          cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    term = Terminal("pfc-replay", " ".join(pfc_command()) + f" replay {trace}; sleep 30")
+    try:
+        term.keys("+")
+        term.keys("+")
+        screen = term.wait_for("finished", timeout=30)
+        assert "tick 100" in screen and "pfc replay" in screen
+        term.keys("q")
+    finally:
+        term.close()
