@@ -110,3 +110,30 @@ def test_bad_worlds_get_positioned_errors(tmp_path, text, line, col, message):
     assert any(g[:2] == (line, col) and g[2].startswith(message) for g in got), got
     r = run_pfc("sim", "specs/quadruped.pf", "--world", path, "--headless")
     assert r.returncode == 1 and f"{path}:{line}:{col}: error:" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_compare_runs_both_arbiters_the_same_with_one_or_two_jobs(tmp_path):
+    args = ["compare", "specs/quadruped.pf", "--world", "specs/worlds/narrow_passage.yaml", "--seeds", "3",
+            "--max-time", "30", "--json"]
+    one = run_pfc(*args, "--jobs", "1")
+    two = run_pfc(*args, "--jobs", "2", "--plot", str(tmp_path / "tracks.png"))
+    assert one.returncode == 0 and two.returncode == 0, one.stderr + two.stderr
+    a, b = json.loads(one.stdout), json.loads(two.stdout)
+    assert a == b
+    assert [(r["arbiter"], r["seed"]) for r in a["runs"]] == \
+        [(arb, s) for arb in ("potential", "subsumption") for s in range(3)]
+    for arbiter, row in a["summary"].items():
+        runs = [r for r in a["runs"] if r["arbiter"] == arbiter]
+        assert row["runs"] == 3
+        assert row["success_rate"] == round(sum(r["reached_goal"] for r in runs) / 3, 3)
+        assert row["mean_collisions"] == round(sum(r["collisions"] for r in runs) / 3, 2)
+    assert (tmp_path / "tracks.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_compare_prints_a_table():
+    r = run_pfc("compare", "specs/quadruped.pf", "--world", "specs/worlds/narrow_passage.yaml", "--seeds", "2",
+                "--max-time", "20")
+    assert r.returncode == 0, r.stderr
+    for label in ("success rate", "mean time (s)", "median time (s)", "collisions (mean)",
+                  "path length (cm, mean)", "min clearance (cm, mean)", "reversals (mean)", "potential", "subsumption"):
+        assert label in r.stdout, label
