@@ -20,6 +20,7 @@ Bad readings raise ValueError before any state changes: the run loop then stops 
 from __future__ import annotations
 
 import math
+from bisect import bisect_right
 
 from .pf import combine, select
 
@@ -251,17 +252,11 @@ class Engine:
 def _classify(name, values, count, thresholds):
     if not isinstance(values, (list, tuple)) or len(values) != count:
         raise ValueError(f"`{name}` must be a list of {count} distances")
-    out = []
     for v in values:
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or v != v:
+        if v.__class__ not in (int, float) or v != v:     # bool is not a distance, nor NaN
             raise ValueError(f"`{name}` has a reading that is not a distance: {v!r}")
-        level = 0
-        for limit in thresholds:
-            if v < limit:
-                break
-            level += 1
-        out.append(level)
-    return tuple(out)
+    # the level is the first j with v < threshold[j]: how many thresholds v has reached
+    return tuple([bisect_right(thresholds, v) for v in values])
 
 
 def _receivers(name, values, count, target):

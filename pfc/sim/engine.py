@@ -22,6 +22,7 @@ from dataclasses import dataclass
 from .geometry import Grid, cast, clearance, direction, footprint_hits, point_segment
 from .world import FOOTPRINT, World
 
+MARGIN = 20.0      # cm the robot may move before the nearby walls are looked up again
 METRIC_KEYS = ("reached_goal", "time_s", "ticks", "collisions", "path_length_cm", "min_clearance_cm",
                "reversals", "final_mode", "seed", "arbiter")
 
@@ -82,21 +83,26 @@ class Simulation:
         self.last_move = None          # compass bearing of the last translation
         self.decision = None
         self.trail = [(self.x, self.y)]
-        self.sight = max([r[1] for r in self.t.SENSOR_RANGES if r] + [profile.distance_range[1]])
+        # one look-up of nearby walls per tick serves the rays and the footprint (a step is < 30 cm)
+        self.sight = max([r[1] for r in self.t.SENSOR_RANGES if r] + [profile.distance_range[1], 30])
         self._ranges = [r or profile.distance_range for r in self.t.SENSOR_RANGES]
         self._command = {name: i for i, name in enumerate(self.t.COMMANDS)}
+        self._mounts = [[direction(a) for a in mounts] for mounts in self.t.SENSOR_MOUNTS]
+        self._near = (self.x, self.y, None)
+        self._clearance(self.nearby())
 
     # ------------------------------------------------------------ sensors
     def readings(self, near) -> dict:
         t, p, rng = self.t, self.profile, self.rng
         out = {}
+        hs, hc = direction(self.heading)          # sin, cos of the heading, once per tick
         for k, (name, kind, count, _, _) in enumerate(t.SENSORS):
-            mounts = t.SENSOR_MOUNTS[k]
             if kind == "distance":
                 lo, hi = self._ranges[k]
                 values = []
-                for a in mounts:
-                    dx, dy = direction(self.heading - a)
+                for ms, mc in self._mounts[k]:
+                    # the compass bearing heading - mount, by the angle-difference formulas
+                    dx, dy = hs * mc - hc * ms, hc * mc + hs * ms
                     d = cast(near, self.x, self.y, dx, dy, hi + 1)
                     if d <= hi:
                         d += rng.gauss(0, p.distance_noise_cm)
@@ -109,7 +115,7 @@ class Simulation:
                 step = t.SENSOR_RESOLUTIONS[k]
                 out[name] = (round(h / step) * step) % 360 if step else round(h, 1)
             else:
-                out[name] = self.receivers(mounts)
+                out[name] = self.receivers(t.SENSOR_MOUNTS[k])
         return out
 
     def receivers(self, mounts):
@@ -140,7 +146,7 @@ class Simulation:
         return seen
 
     # ------------------------------------------------------------ locomotion
-    def move(self, command: int, strides) -> None:
+    def move(self, command: int, strides, near) -> None:
         t, p, rng = self.t, self.profile, self.rng
         kind, way, yaw = t.GAITS[command]
         left, right = strides
@@ -156,7 +162,6 @@ class Simulation:
         heading = (self.heading - turn) % 360                 # counter-clockwise turn, compass clockwise
         dx, dy = direction(heading)
         x, y = self.x + dx * travel, self.y + dy * travel
-        near = self.grid.near(x, y, 30)
         if footprint_hits(near, self.world.obstacles, x, y, heading, p.footprint):
             # walls stop the robot, it never passes one; it may still turn where it stands
             if not self.touching:
@@ -177,15 +182,25 @@ class Simulation:
             self.trail.append((round(x, 1), round(y, 1)))
 
     # ------------------------------------------------------------ one tick
+    def nearby(self):
+        """Walls within sight, looked up again only once the robot has moved `MARGIN` cm."""
+        cx, cy, found = self._near
+        if found is None or abs(self.x - cx) > MARGIN or abs(self.y - cy) > MARGIN:
+            found = self.grid.near(self.x, self.y, self.sight + 1 + 1.5 * MARGIN)
+            self._near = (self.x, self.y, found)
+        return found
+
     def step(self):
-        near = self.grid.near(self.x, self.y, self.sight + 1)
+        near = self.nearby()
         readings = self.readings(near)
         d = self.controller.step(readings)
         self.decision = d
         # the command walks on the strides it has just set
-        self.move(self._command[d.behavior], tuple(self.controller.strides))
+        pose = (self.x, self.y, self.heading)
+        self.move(self._command[d.behavior], tuple(self.controller.strides), near)
         self.ticks += 1
-        self._clearance(near)
+        if pose != (self.x, self.y, self.heading):
+            self._clearance(near)
         return readings, d
 
     def _clearance(self, near):

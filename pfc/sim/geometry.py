@@ -89,7 +89,9 @@ def inside(px: float, py: float, polygon) -> bool:
 def footprint_hits(segments, obstacles, x: float, y: float, heading: float, size) -> bool:
     """Does the footprint at this pose touch a segment, or sit inside an obstacle?"""
     reach = math.hypot(*size) / 2               # no segment farther than this from the centre can touch
-    close = [s for s in segments if point_segment(x, y, *s) <= reach]
+    close = [s for s in segments
+             if min(s[0], s[2]) - reach <= x <= max(s[0], s[2]) + reach
+             and min(s[1], s[3]) - reach <= y <= max(s[1], s[3]) + reach]
     if not close:
         return any(inside(x, y, ob) for ob in obstacles)
     box = corners(x, y, heading, size)
