@@ -137,3 +137,14 @@ def test_compare_prints_a_table():
     for label in ("success rate", "mean time (s)", "median time (s)", "collisions (mean)",
                   "path length (cm, mean)", "min clearance (cm, mean)", "reversals (mean)", "potential", "subsumption"):
         assert label in r.stdout, label
+
+
+def test_the_opposite_shift_variant_differs_only_in_its_shift():
+    literal = (ROOT / "specs/quadruped.pf").read_text()
+    opposite = (ROOT / "specs/quadruped_opposite.pf").read_text()
+    start = opposite.index(literal.splitlines()[0])
+    assert all(line.startswith("#") for line in opposite[:start].splitlines())   # its own header
+    expected = literal.replace("robot quadruped {", "robot quadruped_opposite {").replace(
+        "shift left_much -2, left_slightly -1, equal 0, right_slightly 1, right_much 2",
+        "shift left_much 2, left_slightly 1, equal 0, right_slightly -1, right_much -2")
+    assert expected != literal and opposite[start:] == expected

@@ -95,7 +95,7 @@ def plot(world, results, path: str, title: str) -> None:
             xs, ys = zip(*trail)
             ax.plot(xs, ys, lw=0.9, alpha=0.6, color="tab:blue" if m["reached_goal"] else "tab:red")
         ok = sum(m["reached_goal"] for m, _ in runs)
-        ax.set_xlabel(f"x (cm) — {ok}/{len(runs)} reached the goal (blue); red did not")
+        ax.set_xlabel(f"x (cm); {ok}/{len(runs)} reached the goal (blue)")
         ax.set_xlim(-10, w + 10)
         ax.set_ylim(-10, h + 10)
         ax.set_aspect("equal")

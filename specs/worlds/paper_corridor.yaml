@@ -3,8 +3,8 @@
 name: paper-corridor
 size: [200, 900]
 obstacles:
-  - {box: [0, 250, 95, 290]}        # the first obstacle, on the left
-  - {box: [105, 480, 200, 520]}     # the second, on the right
+  - {box: [0, 250, 80, 290]}        # the first obstacle, on the left
+  - {box: [120, 480, 200, 520]}     # the second, on the right
   - {box: [60, 740, 125, 770]}      # near the goal, slightly left of it
 landmarks:
   - {id: 1, at: [100, 40]}
