@@ -22,7 +22,7 @@ from __future__ import annotations
 import math
 from bisect import bisect_right
 
-from .pf import combine, select
+from .pf import select
 
 
 class Decision:
@@ -204,8 +204,9 @@ class Engine:
             size = len(t.DIRECTIONS)
             f = [0] * size
             for _, v in vectors:
-                for i in range(size):
-                    f[i] = combine(f[i], v[i])
+                for i in range(size):        # combine() of eq. 1, inlined: the hot path
+                    x, y = f[i], v[i]
+                    f[i] = x + y if x * y >= 0 else (x if x < y else y)
             potentials = tuple(f)
             best = select(potentials, t.FRONT_ORDER)
         else:

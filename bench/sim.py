@@ -1,0 +1,51 @@
+#!/usr/bin/env python3
+"""Headless simulator speed on paper_corridor, and `pfc compare` wall time; print the figures.
+
+    python bench/sim.py              # ticks per second, one core, best of 3 per seed
+    python bench/sim.py --compare    # and 100 seeds x 2 arbiters with 1 and 2 jobs
+"""
+
+import argparse
+import os
+import subprocess
+import sys
+import time
+
+ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
+sys.path.insert(0, ROOT)
+
+from pfc.lang.loader import load  # noqa: E402
+from pfc.sim.engine import compiled_controller, run  # noqa: E402
+from pfc.sim.world import load_world  # noqa: E402
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--compare", action="store_true")
+    args = ap.parse_args()
+    loaded = load(os.path.join(ROOT, "specs", "quadruped.pf"))
+    package = compiled_controller(loaded.spec, loaded.sources)
+    world = load_world(os.path.join(ROOT, "specs", "worlds", "paper_corridor.yaml"))
+    total_ticks = total_time = 0.0
+    for seed in range(5):
+        best = None
+        for _ in range(3):
+            start = time.perf_counter()
+            metrics, _ = run(package, world, seed=seed, max_time=600)
+            elapsed = time.perf_counter() - start
+            best = elapsed if best is None or elapsed < best else best
+        total_ticks += metrics["ticks"]
+        total_time += best
+        print(f"seed {seed}: {metrics['ticks']:5d} ticks, {metrics['ticks'] / best:8.0f} ticks/s")
+    print(f"paper_corridor, potential arbiter: {total_ticks / total_time:.0f} ticks/s on one core")
+    if args.compare:
+        for jobs in (1, 2):
+            start = time.perf_counter()
+            subprocess.run([sys.executable, "-m", "pfc.cli", "compare", "specs/quadruped.pf", "--world",
+                            "specs/worlds/paper_corridor.yaml", "--seeds", "100", "--jobs", str(jobs), "--json"],
+                           cwd=ROOT, check=True, capture_output=True)
+            print(f"pfc compare, 100 seeds x 2 arbiters, {jobs} job(s): {time.perf_counter() - start:.1f} s")
+
+
+if __name__ == "__main__":
+    main()
