@@ -138,69 +138,93 @@ def _g14(lv, S):
 def _v0_0(lv, ctx):   # Avoid.Avoid, quadruped_opposite.pf:77
     v = [6, 3, 0, -10, -10, -10, 0, 3]
     if lv[0][3] <= 1:
-        v[0] = combine(v[0], -5)
+        x = combine(v[0], -5)
+        v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][4] <= 1 or lv[0][5] <= 1:
-        v[1] = combine(v[1], -5)
+        x = combine(v[1], -5)
+        v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][6] <= 1:
-        v[2] = combine(v[2], -5)
+        x = combine(v[2], -5)
+        v[2] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][7] <= 1:
-        v[4] = combine(v[4], -5)
+        x = combine(v[4], -5)
+        v[4] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 1:
-        v[6] = combine(v[6], -5)
+        x = combine(v[6], -5)
+        v[6] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][1] <= 1 or lv[0][2] <= 1:
-        v[7] = combine(v[7], -5)
-    return tuple(LO if x < LO else HI if x > HI else x for x in v)
+        x = combine(v[7], -5)
+        v[7] = x if x >= LO else LO   # only a rule can leave the range
+    return tuple(v)
 
 
 def _v0_1(lv, ctx):   # Avoid.Narrow, quadruped_opposite.pf:84
     v = [8, 2, -5, -10, -10, -10, -5, 2]
     if lv[0][3] <= 1:
-        v[0] = combine(v[0], -5)
+        x = combine(v[0], -5)
+        v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][4] <= 1 or lv[0][5] <= 1:
-        v[1] = combine(v[1], -5)
+        x = combine(v[1], -5)
+        v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][6] <= 1:
-        v[2] = combine(v[2], -5)
+        x = combine(v[2], -5)
+        v[2] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][7] <= 1:
-        v[4] = combine(v[4], -5)
+        x = combine(v[4], -5)
+        v[4] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 1:
-        v[6] = combine(v[6], -5)
+        x = combine(v[6], -5)
+        v[6] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][1] <= 1 or lv[0][2] <= 1:
-        v[7] = combine(v[7], -5)
-    return tuple(LO if x < LO else HI if x > HI else x for x in v)
+        x = combine(v[7], -5)
+        v[7] = x if x >= LO else LO   # only a rule can leave the range
+    return tuple(v)
 
 
 def _v0_2(lv, ctx):   # Avoid.Rotate, quadruped_opposite.pf:92
     v = [-5, 0, 0, 8, -10, 7, 0, 0]
     if lv[0][3] <= 1:
-        v[0] = combine(v[0], -5)
+        x = combine(v[0], -5)
+        v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][4] <= 1 or lv[0][5] <= 1:
-        v[1] = combine(v[1], -5)
+        x = combine(v[1], -5)
+        v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][6] <= 1:
-        v[2] = combine(v[2], -5)
+        x = combine(v[2], -5)
+        v[2] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][7] <= 1:
-        v[4] = combine(v[4], -5)
+        x = combine(v[4], -5)
+        v[4] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 1:
-        v[6] = combine(v[6], -5)
+        x = combine(v[6], -5)
+        v[6] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][1] <= 1 or lv[0][2] <= 1:
-        v[7] = combine(v[7], -5)
-    return tuple(LO if x < LO else HI if x > HI else x for x in v)
+        x = combine(v[7], -5)
+        v[7] = x if x >= LO else LO   # only a rule can leave the range
+    return tuple(v)
 
 
 def _v0_3(lv, ctx):   # Avoid.Urgent, quadruped_opposite.pf:97
     v = [-5, -5, -5, -5, 5, -5, -5, -5]
     if lv[0][3] <= 1:
-        v[0] = combine(v[0], -5)
+        x = combine(v[0], -5)
+        v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][4] <= 1 or lv[0][5] <= 1:
-        v[1] = combine(v[1], -5)
+        x = combine(v[1], -5)
+        v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][6] <= 1:
-        v[2] = combine(v[2], -5)
+        x = combine(v[2], -5)
+        v[2] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][7] <= 1:
-        v[4] = combine(v[4], -5)
+        x = combine(v[4], -5)
+        v[4] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 1:
-        v[6] = combine(v[6], -5)
+        x = combine(v[6], -5)
+        v[6] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][1] <= 1 or lv[0][2] <= 1:
-        v[7] = combine(v[7], -5)
-    return tuple(LO if x < LO else HI if x > HI else x for x in v)
+        x = combine(v[7], -5)
+        v[7] = x if x >= LO else LO   # only a rule can leave the range
+    return tuple(v)
 
 
 def _v1_0(lv, ctx):   # Compass.Compass, quadruped_opposite.pf:105

@@ -122,34 +122,43 @@ def _g12(lv, S):
 def _v0_0(lv, ctx):   # Avoid.Clear, wheeled.pf:52
     v = [8, 2, -10, 2]
     if lv[0][1] <= 0:
-        v[0] = combine(v[0], -5)
+        x = combine(v[0], -5)
+        v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0:
-        v[1] = combine(v[1], -5)
+        x = combine(v[1], -5)
+        v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][2] <= 0:
-        v[3] = combine(v[3], -5)
-    return tuple(LO if x < LO else HI if x > HI else x for x in v)
+        x = combine(v[3], -5)
+        v[3] = x if x >= LO else LO   # only a rule can leave the range
+    return tuple(v)
 
 
 def _v0_1(lv, ctx):   # Avoid.Blocked, wheeled.pf:58
     v = [-5, 5, -10, 6]
     if lv[0][1] <= 0:
-        v[0] = combine(v[0], -5)
+        x = combine(v[0], -5)
+        v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0:
-        v[1] = combine(v[1], -5)
+        x = combine(v[1], -5)
+        v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][2] <= 0:
-        v[3] = combine(v[3], -5)
-    return tuple(LO if x < LO else HI if x > HI else x for x in v)
+        x = combine(v[3], -5)
+        v[3] = x if x >= LO else LO   # only a rule can leave the range
+    return tuple(v)
 
 
 def _v0_2(lv, ctx):   # Avoid.Boxed, wheeled.pf:64
     v = [-5, -5, 5, -5]
     if lv[0][1] <= 0:
-        v[0] = combine(v[0], -5)
+        x = combine(v[0], -5)
+        v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0:
-        v[1] = combine(v[1], -5)
+        x = combine(v[1], -5)
+        v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][2] <= 0:
-        v[3] = combine(v[3], -5)
-    return tuple(LO if x < LO else HI if x > HI else x for x in v)
+        x = combine(v[3], -5)
+        v[3] = x if x >= LO else LO   # only a rule can leave the range
+    return tuple(v)
 
 
 def _v1_0(lv, ctx):   # WallFollow.Seek, wheeled.pf:74
