@@ -130,9 +130,10 @@ class Engine:
                 levels, ids = _receivers(name, r, count, target)
                 lv.append(levels)
                 best = None
-                for i in order:                      # strongest beam, then nearest the front
-                    if levels[i] and (best is None or levels[i] > levels[best]):
-                        best = i
+                if any(levels):
+                    for i in order:                  # strongest beam, then nearest the front
+                        if levels[i] and (best is None or levels[i] > levels[best]):
+                            best = i
                 ctx.append(None if best is None else (t.GUARDED[k][best], ids[best]))
             else:
                 if isinstance(r, bool) or not isinstance(r, (int, float)) or not math.isfinite(r):
@@ -263,6 +264,8 @@ def _classify(name, values, count, thresholds):
 def _receivers(name, values, count, target):
     if not isinstance(values, (list, tuple)) or len(values) != count:
         raise ValueError(f"`{name}` must be a list of {count} receiver readings")
+    if not any(values):
+        return (0,) * count, (None,) * count     # nothing received: the common case
     levels, ids = [], []
     for v in values:
         if v is None:
