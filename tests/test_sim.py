@@ -148,3 +148,20 @@ def test_the_opposite_shift_variant_differs_only_in_its_shift():
         "shift left_much -2, left_slightly -1, equal 0, right_slightly 1, right_much 2",
         "shift left_much 2, left_slightly 1, equal 0, right_slightly -1, right_much -2")
     assert expected != literal and opposite[start:] == expected
+
+
+def test_clearance_agrees_with_sampling_the_footprint_outline():
+    import random
+    from pfc.sim.geometry import clearance, corners, point_segment
+    rnd = random.Random(1)
+    for _ in range(500):
+        x, y, h = rnd.uniform(0, 100), rnd.uniform(0, 100), rnd.uniform(0, 360)
+        seg = tuple(rnd.uniform(-20, 120) for _ in range(4))
+        box = corners(x, y, h, FOOTPRINT)
+        outline = [(ax + (bx - ax) * i / 100, ay + (by - ay) * i / 100)
+                   for (ax, ay), (bx, by) in zip(box, box[1:] + box[:1]) for i in range(100)]
+        touching = footprint_hits([seg], (), x, y, h, FOOTPRINT)
+        got = clearance([seg], x, y, h, FOOTPRINT)
+        assert (got == 0.0) == touching
+        if not touching:
+            assert abs(got - min(point_segment(px, py, *seg) for px, py in outline)) < 0.5

@@ -204,10 +204,14 @@ class Simulation:
         return readings, d
 
     def _clearance(self, near):
-        centre = min((point_segment(self.x, self.y, *s) for s in near), default=math.inf)
-        half_diagonal = math.hypot(*self.profile.footprint) / 2
-        if centre - half_diagonal < self.min_clear:
-            self.min_clear = min(self.min_clear, clearance(near, self.x, self.y, self.heading, self.profile.footprint))
+        if self.min_clear <= 0:
+            return                  # it touched something already: the minimum cannot fall further
+        # only walls whose distance from the centre, less the footprint's half diagonal, is
+        # below the minimum so far can lower it; usually there are none, or one
+        reach = math.hypot(*self.profile.footprint) / 2
+        close = [s for s in near if point_segment(self.x, self.y, *s) - reach < self.min_clear]
+        if close:
+            self.min_clear = min(self.min_clear, clearance(close, self.x, self.y, self.heading, self.profile.footprint))
 
     @property
     def done(self) -> bool:

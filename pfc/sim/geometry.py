@@ -113,20 +113,46 @@ def point_segment(px, py, x0, y0, x1, y1) -> float:
 
 
 def clearance(segments, x: float, y: float, heading: float, size) -> float:
-    """The gap between the footprint and the nearest segment (0 when touching)."""
-    box = corners(x, y, heading, size)
-    edges = list(zip(box, box[1:] + box[:1]))
-    reach = math.hypot(*size) / 2
+    """The gap between the footprint and the nearest segment (0 when touching).
+
+    Each segment is taken into the robot's frame, where the footprint is the axis-aligned box
+    |u| <= w/2, |v| <= l/2: the distance from a point to it is a clamp, and the nearest points
+    of a segment and a box not touching lie at a segment end or at a box corner.
+    """
+    hw, hl = size[0] / 2, size[1] / 2
+    fx, fy = direction(heading)                 # the robot's front; its right is (fy, -fx)
+    box_corners = ((hw, hl), (hw, -hl), (-hw, -hl), (-hw, hl))
     best = math.inf
-    for x0, y0, x1, y1 in sorted(segments, key=lambda s: point_segment(x, y, *s)):
-        if point_segment(x, y, x0, y0, x1, y1) - reach >= best:
-            break                                # sorted by centre distance: none nearer follows
-        if inside(x0, y0, box) or inside(x1, y1, box):
+    for x0, y0, x1, y1 in segments:
+        ax, ay, bx, by = x0 - x, y0 - y, x1 - x, y1 - y
+        u0, v0 = ax * fy - ay * fx, ax * fx + ay * fy          # (right, front) coordinates
+        u1, v1 = bx * fy - by * fx, bx * fx + by * fy
+        if _segment_meets_box(u0, v0, u1, v1, hw, hl):
             return 0.0
-        for a, b in edges:
-            if segments_cross(a, b, (x0, y0), (x1, y1)):
-                return 0.0
-            best = min(best, point_segment(a[0], a[1], x0, y0, x1, y1))
-        best = min(best, min(point_segment(x0, y0, a[0], a[1], b[0], b[1]) for a, b in edges),
-                   min(point_segment(x1, y1, a[0], a[1], b[0], b[1]) for a, b in edges))
+        for u, v in ((u0, v0), (u1, v1)):
+            du, dv = max(abs(u) - hw, 0.0), max(abs(v) - hl, 0.0)
+            best = min(best, math.hypot(du, dv))
+        for cu, cv in box_corners:
+            best = min(best, point_segment(cu, cv, u0, v0, u1, v1))
     return best
+
+
+def _segment_meets_box(u0, v0, u1, v1, hw, hl) -> bool:
+    """Liang-Barsky: does the segment enter the box |u| <= hw, |v| <= hl?"""
+    t0, t1 = 0.0, 1.0
+    du, dv = u1 - u0, v1 - v0
+    for p, q in ((-du, u0 + hw), (du, hw - u0), (-dv, v0 + hl), (dv, hl - v0)):
+        if p == 0:
+            if q < 0:
+                return False
+        else:
+            r = q / p
+            if p < 0:
+                if r > t1:
+                    return False
+                t0 = max(t0, r)
+            else:
+                if r < t0:
+                    return False
+                t1 = min(t1, r)
+    return True
