@@ -1,0 +1,146 @@
+"""The wire protocol: CRC against independent implementations, the doc's examples, and a reader
+that survives corruption, truncation, duplication and interleaving, over real serial ports."""
+
+import binascii
+import os
+import random
+import re
+import shutil
+import subprocess
+
+import pytest
+import serial
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from pfc.runtime.protocol import FrameReader, crc16, encode, parse_receiver, sensor_fields
+
+from conftest import ROOT
+
+DOC = (ROOT / "docs" / "protocol.md").read_text()
+EXAMPLES = re.findall(r"^    (\$[A-Z],[^\n]+)$", DOC, re.M)
+
+
+@given(st.binary(max_size=200))
+def test_crc_matches_binascii(data):
+    assert crc16(data) == binascii.crc_hqx(data, 0xFFFF)
+
+
+def test_crc_check_value():
+    assert crc16(b"123456789") == 0x29B1
+
+
+def test_the_docs_worked_examples_verify():
+    assert len(EXAMPLES) == 4
+    for frame in EXAMPLES:
+        body, crc = frame[1:].split("*")
+        assert int(crc, 16) == crc16(body.encode())
+        kind, seq, *fields = body.split(",")
+        assert encode(kind, int(seq), fields) == (frame + "\r\n").encode()
+
+
+@pytest.mark.skipif(shutil.which("gcc") is None, reason="no C compiler")
+def test_the_docs_c_code_computes_the_same_checksums(tmp_path):
+    code = re.search(r"```c\n(.*?)```", DOC, re.S).group(1)
+    assert len(code.strip().splitlines()) <= 20
+    main = code + r"""
+#include <stdio.h>
+#include <string.h>
+int main(int argc, char **argv) {
+    for (int i = 1; i < argc; i++) printf("%04X\n", pfc_crc16((const uint8_t *)argv[i], strlen(argv[i])));
+    return 0;
+}
+"""
+    (tmp_path / "crc.c").write_text(main)
+    subprocess.run(["gcc", "-std=c99", "-Wall", "-Werror", "-o", str(tmp_path / "crc"), str(tmp_path / "crc.c")], check=True)
+    bodies = [f[1:].split("*")[0] for f in EXAMPLES] + ["123456789"]
+    out = subprocess.run([str(tmp_path / "crc"), *bodies], capture_output=True, text=True, check=True).stdout.split()
+    assert out == [f[1:].split("*")[1] for f in EXAMPLES] + ["29B1"]
+
+
+def frames(n, start=0):
+    return [encode("S", start + i, sensor_fields([100 + i] * 8, i % 8, [None] * 6 + [("wide", 2)]))
+            for i in range(n)]
+
+
+def test_clean_stream_in_any_chunking():
+    data = b"".join(frames(50))
+    rnd = random.Random(3)
+    reader, got, i = FrameReader(), [], 0
+    while i < len(data):
+        n = rnd.randint(1, 40)
+        got += reader.feed(data[i:i + n])
+        i += n
+    assert [seq for _, seq, _ in got] == list(range(50))
+    assert reader.counters.as_dict() == {"frames": 50, "bad_crc": 0, "malformed": 0, "duplicates": 0, "noise_bytes": 0}
+    assert parse_receiver(got[0][2][-1]) == {"beam": "wide", "id": 2} and parse_receiver("-") is None
+
+
+def test_corrupted_truncated_duplicated_and_interleaved_frames_are_skipped():
+    good = frames(6)
+    corrupt = bytearray(good[1])
+    corrupt[10] ^= 0x01                                   # one bit flipped
+    stream = (b"garbage" + good[0] + bytes(corrupt) + good[2][:20]      # truncated by the next frame
+              + good[3] + good[3]                                      # duplicated
+              + good[4][:15] + encode("A", 9) + good[4][15:]           # interleaved with another sender
+              + good[5])
+    reader = FrameReader()
+    got = reader.feed(stream)
+    assert [(k, s) for k, s, _ in got] == [("S", 0), ("S", 3), ("A", 9), ("S", 5)]
+    c = reader.counters
+    assert (c.bad_crc, c.duplicates, c.malformed) == (1, 1, 2)   # malformed: frames 2 and 4, cut short
+    # noise: the garbage, and the tail of frame 4 after the A frame (it has no `$` of its own)
+    assert c.noise_bytes == len(b"garbage") + len(good[4]) - 15
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.data())
+def test_random_damage_never_yields_a_frame_that_was_not_sent(data):
+    sent = frames(20)
+    stream = bytearray(b"".join(sent))
+    for _ in range(data.draw(st.integers(0, 10))):
+        i = data.draw(st.integers(0, len(stream) - 1))
+        action = data.draw(st.sampled_from(["flip", "drop", "insert"]))
+        if action == "flip":
+            stream[i] ^= 1 << data.draw(st.integers(0, 7))
+        elif action == "drop":
+            del stream[i]
+        else:
+            stream.insert(i, data.draw(st.integers(0, 255)))
+    reader = FrameReader()
+    got = reader.feed(bytes(stream))
+    originals = {(k, s, tuple(f)) for k, s, f in FrameReader().feed(b"".join(sent))}
+    for frame in got:
+        assert (frame[0], frame[1], tuple(frame[2])) in originals
+    assert reader.counters.frames == len(got)
+
+
+def test_over_a_real_pseudo_terminal_with_pyserial():
+    master, slave = os.openpty()
+    port = serial.Serial(os.ttyname(slave), 115200, timeout=0.3)
+    try:
+        sent = frames(30)
+        damaged = 12                                   # noise lands inside this frame
+        data = b"".join(sent[:damaged]) + sent[damaged][:9] + b"\x00\xffnoise" + sent[damaged][9:] + \
+            b"".join(sent[damaged + 1:])
+        os.write(master, data)
+        reader, got = FrameReader(), []
+        while True:
+            chunk = port.read(512)
+            if not chunk:
+                break
+            got += reader.feed(chunk)
+        assert [s for _, s, _ in got] == [i for i in range(30) if i != damaged]
+        assert reader.counters.bad_crc + reader.counters.malformed == 1
+    finally:
+        port.close()
+        os.close(master)
+        os.close(slave)
+
+
+def test_over_pyserial_loop_url():
+    port = serial.serial_for_url("loop://", timeout=0.2)
+    port.write(b"".join(frames(5)))
+    reader = FrameReader()
+    got = reader.feed(port.read(2000))
+    assert [s for _, s, _ in got] == [0, 1, 2, 3, 4]
