@@ -36,8 +36,9 @@ from dataclasses import dataclass
 
 from .. import model as m
 from ..codegen import load_tables
-from ..codegen.lower import lower
+from ..codegen.lower import lower, priority_order
 from ..diagnostics import ERROR, WARNING, Diagnostic
+from ..lang.printer import declaration
 from ..runtime.pf import combine_all, select
 
 
@@ -362,19 +363,14 @@ _CMP = {"==": lambda a, b: a == b, "!=": lambda a, b: a != b, "<=": lambda a, b:
         ">=": lambda a, b: a >= b, "<": lambda a, b: a < b, ">": lambda a, b: a > b}
 
 
-def _compiled_order(spec: m.Spec, state: m.State) -> list[int]:
-    """Source indices of the state's transitions in the compiled order (priority, then source)."""
-    prio = [spec.value(t.priority) if t.priority is not None else 0 for t in state.transitions]
-    return sorted(range(len(prio)), key=lambda i: -prio[i])
-
-
 def _compiled_priorities(spec: m.Spec, state: m.State) -> list[int]:
+    """The priorities of the state's transitions, in the order the controller tries them."""
     return [spec.value(state.transitions[i].priority) if state.transitions[i].priority is not None else 0
-            for i in _compiled_order(spec, state)]
+            for i in priority_order(spec, state.transitions)]
 
 
 def _in_source_order(spec: m.Spec, state: m.State, pair):
-    order = _compiled_order(spec, state)
+    order = priority_order(spec, state.transitions)
     a, b = sorted(order[j] for j in pair)
     return state.transitions[a], state.transitions[b]
 
@@ -384,20 +380,17 @@ def _show(directions, values) -> str:
 
 
 def _describe(prop) -> str:
-    from ..lang.printer import _Printer
-    p = _Printer()
-    p.item(prop)
-    return p.lines[0].text.replace("assert ", "", 1)
+    return declaration(prop).replace("assert ", "", 1)
 
 
-def concrete_readings(low, levels: dict, bearing: int = 0) -> dict:
+def concrete_readings(low, levels: dict) -> dict:
     """Readings in real units that the controller classifies into these levels."""
     readings = {}
     for k, s in enumerate(low.sensors):
         value = levels.get(k)
         if s["kind"] == "compass":
             peak = value if value is not None else 0
-            readings[s["name"]] = (low.angles[peak] + bearing) % 360
+            readings[s["name"]] = low.angles[peak] % 360    # the leg bears 0 in `replay`
         elif s["kind"] == "distance":
             cuts = s["thresholds"]
             chosen = value if value is not None else (0,) * s["count"]

@@ -55,6 +55,13 @@ class Lowered:
     property_guards: list[int | None] = field(default_factory=list)  # per spec property
 
 
+def priority_order(spec: m.Spec, transitions) -> list[int]:
+    """Indices of transitions as the controller tries them: highest priority first (none
+    counts as 0), then source order (Python's sort is stable)."""
+    prio = [spec.value(t.priority) if t.priority is not None else 0 for t in transitions]
+    return sorted(range(len(prio)), key=lambda i: -prio[i])
+
+
 def safe_text(text: str) -> str:
     """A file name fit for a comment or docstring: anything unusual becomes `?`."""
     return re.sub(r"[^A-Za-z0-9._/+-]", "?", text)
@@ -146,11 +153,6 @@ class _Lower:
                 sensors.add(self.sensor_index[self.spec.resolve(x.select).name])
         return frozenset(sensors), frozenset(modules)
 
-    @staticmethod
-    def ordered(transitions):
-        """Highest priority first, then source order (Python's sort is stable)."""
-        return sorted(transitions, key=lambda tt: -tt[1])
-
     # ------------------------------------------------------------ vectors
     def vector(self, mod: m.Module, state: m.State) -> dict:
         size = len(self.dirs)
@@ -236,14 +238,12 @@ class _Lower:
             names = [x.name for x in mod.states]
             states = []
             for st in mod.states:
-                trans = self.ordered([((names.index(t.target), self.guard(t.guard),
-                                        v(t.ticks) if t.ticks is not None else 0),
-                                       v(t.priority) if t.priority is not None else 0)
-                                      for t in st.transitions])
+                trans = [(names.index(t.target), self.guard(t.guard), v(t.ticks) if t.ticks is not None else 0)
+                         for t in (st.transitions[i] for i in priority_order(spec, st.transitions))]
                 emits = tuple((e.event, self.sensor_index[e.payload] if e.payload else None,
                                v(e.after) if e.after is not None else 1) for e in st.emits)
                 states.append({"name": st.name, "src": _src(st.span, self.root_dir),
-                               "transitions": tuple(t for t, _ in trans), "emits": emits,
+                               "transitions": tuple(trans), "emits": emits,
                                **self.vector(mod, st)})
             modules.append({"name": mod.name, "states": states, "src": _src(mod.span, self.root_dir),
                             "initial": next(i for i, x in enumerate(mod.states) if x.initial)})
@@ -252,12 +252,11 @@ class _Lower:
             mode_names = [x.name for x in spec.modes]
             modes = []
             for md in spec.modes:
-                trans = self.ordered([((mode_names.index(t.target), t.event, self.guard(t.guard),
-                                        v(t.ticks) if t.ticks is not None else 0),
-                                       v(t.priority) if t.priority is not None else 0)
-                                      for t in md.transitions])
+                trans = [(mode_names.index(t.target), t.event, self.guard(t.guard),
+                          v(t.ticks) if t.ticks is not None else 0)
+                         for t in (md.transitions[i] for i in priority_order(spec, md.transitions))]
                 on = sorted(self.module_index[x] for x in md.modules)
-                modes.append({"name": md.name, "on": tuple(on), "transitions": tuple(t for t, _ in trans),
+                modes.append({"name": md.name, "on": tuple(on), "transitions": tuple(trans),
                               "src": _src(md.span, self.root_dir)})
             initial_mode = next(i for i, x in enumerate(spec.modes) if x.initial)
         else:        # no modes declared: one implicit mode with every module on

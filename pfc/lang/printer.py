@@ -279,6 +279,13 @@ class _Printer:
         self.add(0, f"assert selects {', '.join(p.directions)} only when {guard(p.guard)}", _line(p.span))
 
 
+def declaration(item: m.Item) -> str:
+    """The first line of one declaration's canonical text (for messages)."""
+    p = _Printer()
+    p.item(item)
+    return p.lines[0].text
+
+
 def print_spec(spec_file: m.SpecFile, comments=(), source: str | None = None) -> str:
     """Canonical text of one file; `comments` and `source` come from the parser."""
     p = _Printer()
