@@ -25,6 +25,9 @@ from bisect import bisect_right
 from .pf import select
 
 
+_NOTHING = frozenset()
+
+
 class Decision:
     """One tick's outcome. Vectors stay tuples until asked for as {direction: value}."""
 
@@ -233,7 +236,7 @@ class Engine:
             self.strides[side] = t.STRIDE_LO if x < t.STRIDE_LO else t.STRIDE_HI if x > t.STRIDE_HI else x
 
         # 6. the mission
-        if t.MISSION is not None and not self.complete:
+        if events and t.MISSION is not None and not self.complete:
             target = self.target
             for e in list(events):
                 if e["event"] == t.MISSION[2] and e["id"] == target and target is not None:
@@ -244,7 +247,7 @@ class Engine:
                         self.leg += 1
                         events.append({"event": "leg", "source": "mission", "id": target})
                     break
-        self.pending = frozenset(e["event"] for e in events)
+        self.pending = frozenset(e["event"] for e in events) if events else _NOTHING
 
         return Decision(t, t.COMMANDS[command], None if best is None else t.DIRECTIONS[best],
                         t.MODES[self.mode], potentials, tuple(states), tuple(vectors), strides,

@@ -19,7 +19,7 @@ import sys
 import tempfile
 from dataclasses import dataclass
 
-from .geometry import Grid, cast, clearance, direction, footprint_hits, point_segment
+from .geometry import Grid, cast_all, clearance, direction, footprint_hits, point_segment
 from .world import FOOTPRINT, World
 
 MARGIN = 20.0      # cm the robot may move before the nearby walls are looked up again
@@ -99,11 +99,10 @@ class Simulation:
         for k, (name, kind, count, _, _) in enumerate(t.SENSORS):
             if kind == "distance":
                 lo, hi = self._ranges[k]
+                # each ray's compass bearing is heading - mount: the angle-difference formulas
+                rays = [(hs * mc - hc * ms, hc * mc + hs * ms) for ms, mc in self._mounts[k]]
                 values = []
-                for ms, mc in self._mounts[k]:
-                    # the compass bearing heading - mount, by the angle-difference formulas
-                    dx, dy = hs * mc - hc * ms, hc * mc + hs * ms
-                    d = cast(near, self.x, self.y, dx, dy, hi + 1)
+                for d in cast_all(near, self.x, self.y, rays, hi + 1):
                     if d <= hi:
                         d += rng.gauss(0, p.distance_noise_cm)
                     if d < lo:
@@ -162,12 +161,13 @@ class Simulation:
         heading = (self.heading - turn) % 360                 # counter-clockwise turn, compass clockwise
         dx, dy = direction(heading)
         x, y = self.x + dx * travel, self.y + dy * travel
-        if footprint_hits(near, self.world.obstacles, x, y, heading, p.footprint):
+        if footprint_hits(near, self.world.obstacles, x, y, heading, p.footprint, (dx, dy)):
             # walls stop the robot, it never passes one; it may still turn where it stands
             if not self.touching:
                 self.collisions += 1
             self.touching = True
-            if not footprint_hits(near, self.world.obstacles, self.x, self.y, heading, p.footprint):
+            self.min_clear = 0.0    # the step would have touched: clearance reached nothing
+            if not footprint_hits(near, self.world.obstacles, self.x, self.y, heading, p.footprint, (dx, dy)):
                 self.heading = heading
             return
         self.touching = False

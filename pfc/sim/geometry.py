@@ -37,27 +37,30 @@ class Grid:
         return [self.segments[i] for i in sorted(found)]
 
 
-def cast(segments, x: float, y: float, dx: float, dy: float, max_range: float) -> float:
-    """Distance along the ray to the first segment, or `max_range` when nothing is nearer."""
-    best = max_range
+def cast_all(segments, x: float, y: float, rays, max_range: float) -> list[float]:
+    """For each ray (dx, dy) from (x, y), the distance to the first segment it meets, or
+    `max_range` when none is nearer; one pass over the segments serves every ray."""
+    best = [max_range] * len(rays)
     for x0, y0, x1, y1 in segments:
         ex, ey = x1 - x0, y1 - y0
-        denom = dx * ey - dy * ex
-        if denom == 0:
-            continue
         qx, qy = x0 - x, y0 - y
-        t = (qx * ey - qy * ex) / denom           # along the ray
-        if t < 0 or t >= best:
-            continue
-        u = (qx * dy - qy * dx) / denom           # along the segment
-        if 0 <= u <= 1:
-            best = t
+        qe = qx * ey - qy * ex
+        for i, (dx, dy) in enumerate(rays):
+            denom = dx * ey - dy * ex
+            if denom == 0:
+                continue
+            t = qe / denom
+            if 0 <= t < best[i]:
+                u = (qx * dy - qy * dx) / denom
+                if 0 <= u <= 1:
+                    best[i] = t
     return best
 
 
-def corners(x: float, y: float, heading: float, size) -> list[tuple[float, float]]:
+def corners(x: float, y: float, heading: float, size, front=None) -> list[tuple[float, float]]:
+    """The footprint's corners; `front` is direction(heading) when the caller has it already."""
     w, length = size
-    fx, fy = direction(heading)
+    fx, fy = front or direction(heading)
     rx, ry = fy, -fx                                # to the robot's right
     hw, hl = w / 2, length / 2
     return [(x + fx * a + rx * b, y + fy * a + ry * b) for a, b in ((hl, hw), (hl, -hw), (-hl, -hw), (-hl, hw))]
@@ -86,7 +89,7 @@ def inside(px: float, py: float, polygon) -> bool:
     return hit
 
 
-def footprint_hits(segments, obstacles, x: float, y: float, heading: float, size) -> bool:
+def footprint_hits(segments, obstacles, x: float, y: float, heading: float, size, front=None) -> bool:
     """Does the footprint at this pose touch a segment, or sit inside an obstacle?"""
     reach = math.hypot(*size) / 2               # no segment farther than this from the centre can touch
     close = [s for s in segments
@@ -94,7 +97,7 @@ def footprint_hits(segments, obstacles, x: float, y: float, heading: float, size
              and min(s[1], s[3]) - reach <= y <= max(s[1], s[3]) + reach]
     if not close:
         return any(inside(x, y, ob) for ob in obstacles)
-    box = corners(x, y, heading, size)
+    box = corners(x, y, heading, size, front)
     edges = list(zip(box, box[1:] + box[:1]))
     for x0, y0, x1, y1 in close:
         if inside(x0, y0, box) or inside(x1, y1, box):
