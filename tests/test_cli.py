@@ -1,6 +1,5 @@
 """The `pfc` console script end to end: exit codes, output, and no tracebacks on bad input."""
 
-import random
 
 import pytest
 from hypothesis import given, settings

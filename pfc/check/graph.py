@@ -55,7 +55,7 @@ def _check_machine(kind: str, owner: str, states, out: list[Diagnostic]) -> None
             names = ", ".join(f"`{s.name}`" for s in nodes)
             message = f"{kind}s {names} of {owner} form a trap with no way back to `{initial.name}`"
         out.append(Diagnostic(ERROR, message, first.span,
-                              f"add a transition out, or mark it `final` if the robot is meant to stay"))
+                              "add a transition out, or mark it `final` if the robot is meant to stay"))
 
 
 def check(spec: m.Spec) -> list[Diagnostic]:

@@ -591,7 +591,7 @@ class _Checker:
                        did_you_mean(mi.advance_on, list(self.emitted())))
         elif e.payload is None:
             self.error(f"the event `{mi.advance_on}` carries no landmark ID to end a leg with", e.span,
-                       f"emit it `with id(...)`")
+                       "emit it `with id(...)`")
 
     def properties(self):
         for p in self.spec.properties:

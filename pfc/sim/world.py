@@ -7,13 +7,14 @@ file are reported in one run.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import yaml
 
-from ..diagnostics import ERROR, Diagnostic, did_you_mean
-from ..model import Span
+from ..diagnostics import did_you_mean
+from ..yamlfile import Reader as _Reader
+from ..yamlfile import YamlError as WorldError
+from ..yamlfile import compose
 
 DEFAULT_WIDE_RADIUS = 150.0     # cm: a landmark's wide beam on the floor (Fig. 1, ours)
 DEFAULT_SHORT_RADIUS = 20.0     # cm: the narrow beam straight down
@@ -44,112 +45,10 @@ class World:
         return next((lm for lm in self.landmarks if lm.id == id_), None)
 
 
-class WorldError(Exception):
-    def __init__(self, diagnostics: list[Diagnostic]):
-        super().__init__("; ".join(d.message for d in diagnostics))
-        self.diagnostics = diagnostics
-
-
-class _Reader:
-    def __init__(self, path: str):
-        self.path = path
-        self.out: list[Diagnostic] = []
-
-    def span(self, node) -> Span:
-        mark = node.start_mark
-        end = node.end_mark if node.end_mark.line == mark.line else None
-        return Span(self.path, mark.line + 1, mark.column + 1, mark.line + 1,
-                    (end.column + 1) if end else mark.column + 2)
-
-    def error(self, node, where: str, message: str, hint: str | None = None):
-        self.out.append(Diagnostic(ERROR, f"{where}: {message}" if where else message, self.span(node), hint))
-
-    # ------------------------------------------------------------ typed getters
-    def mapping(self, node, where, keys: dict[str, bool]) -> dict | None:
-        """{key: value node} of a mapping, reporting unknown and missing keys (keys: name → required)."""
-        if not isinstance(node, yaml.MappingNode):
-            self.error(node, where, "expected a mapping of keys to values")
-            return None
-        found = {}
-        for k, v in node.value:
-            name = k.value if isinstance(k, yaml.ScalarNode) else None
-            if name not in keys:
-                self.error(k, where, f"unknown key `{name}`", did_you_mean(str(name), keys) or
-                           f"the keys here are {', '.join(keys)}")
-            elif name in found:
-                self.error(k, where, f"`{name}` is given twice")
-            else:
-                found[name] = v
-        for name, required in keys.items():
-            if required and name not in found:
-                self.error(node, where, f"missing key `{name}`")
-        return found
-
-    def number(self, node, where, positive=False) -> float | None:
-        if not isinstance(node, yaml.ScalarNode) or node.tag not in (
-                "tag:yaml.org,2002:int", "tag:yaml.org,2002:float"):
-            self.error(node, where, f"expected a number, not `{getattr(node, 'value', '...')}`"
-                       if isinstance(node, yaml.ScalarNode) else "expected a number")
-            return None
-        try:
-            value = float(yaml.safe_load(node.value) if node.tag.endswith("float") else int(node.value, 0))
-        except (ValueError, TypeError):
-            self.error(node, where, f"expected a number, not `{node.value}`")
-            return None
-        if not math.isfinite(value):
-            self.error(node, where, f"`{node.value}` is not a finite number")
-            return None
-        if positive and value <= 0:
-            self.error(node, where, f"must be positive, not {node.value}")
-            return None
-        return value
-
-    def integer(self, node, where) -> int | None:
-        if not isinstance(node, yaml.ScalarNode) or node.tag != "tag:yaml.org,2002:int":
-            self.error(node, where, f"expected a whole number, not `{getattr(node, 'value', '...')}`")
-            return None
-        return int(node.value, 0)
-
-    def sequence(self, node, where, min_len=0) -> list | None:
-        if not isinstance(node, yaml.SequenceNode):
-            self.error(node, where, "expected a list")
-            return None
-        if len(node.value) < min_len:
-            self.error(node, where, f"expected at least {min_len} entries, not {len(node.value)}")
-            return None
-        return node.value
-
-    def point(self, node, where) -> tuple[float, float] | None:
-        items = self.sequence(node, where)
-        if items is None:
-            return None
-        if len(items) != 2:
-            self.error(node, where, f"a point is [x, y], not {len(items)} numbers")
-            return None
-        x, y = (self.number(v, where) for v in items)
-        return None if x is None or y is None else (x, y)
-
-
 def load_world(path: str, text: str | None = None) -> World:
     """Read and validate a world file; raises WorldError with every problem found."""
-    if text is None:
-        try:
-            with open(path, encoding="utf-8") as f:
-                text = f.read()
-        except OSError as e:
-            raise WorldError([Diagnostic(ERROR, f"{path}: cannot read: {e.strerror}", None)]) from e
-        except UnicodeDecodeError as e:
-            raise WorldError([Diagnostic(ERROR, f"{path}: not UTF-8 text", None)]) from e
     r = _Reader(path)
-    try:
-        root = yaml.compose(text, Loader=yaml.SafeLoader)
-    except yaml.YAMLError as e:
-        mark = getattr(e, "problem_mark", None) or getattr(e, "context_mark", None)
-        line, col = (mark.line + 1, mark.column + 1) if mark else (1, 1)
-        raise WorldError([Diagnostic(ERROR, f"not valid YAML: {getattr(e, 'problem', None) or e}",
-                                     Span(path, line, col, line, col + 1))]) from None
-    if root is None:
-        raise WorldError([Diagnostic(ERROR, "the world file is empty", Span(path, 1, 1, 1, 2))])
+    root = compose(path, text, "world")
     top = r.mapping(root, "", {"name": False, "size": True, "walls": False, "obstacles": False,
                                "landmarks": True, "start": True, "mission": False})
     if top is None:
