@@ -325,5 +325,83 @@ def compare(spec, world_path, seeds, jobs, max_time, as_json, plot):
         click.echo(f"wrote {plot}")
 
 
+def _load_profile(path: str, spec=None) -> dict:
+    from .diagnostics import render_all
+    from .hardware import YamlError, load_profile
+
+    try:
+        return load_profile(path, spec)
+    except YamlError as e:
+        if any(d.span is None for d in e.diagnostics):
+            _fail_usage(e.diagnostics[0].message)
+        with open(path, encoding="utf-8") as f:
+            source = f.read()
+        click.echo(render_all(e.diagnostics, {path: source}), err=True)
+        click.echo(f"{path}: {len(e.diagnostics)} error(s)", err=True)
+        sys.exit(EXIT_INVALID)
+
+
+@main.command()
+@click.argument("profile", type=click.Path(dir_okay=False))
+@click.option("--spec", type=click.Path(dir_okay=False), help="Check the profile against this spec's sensors.")
+@click.option("-o", "--output", type=click.Path(dir_okay=False), help="Write it as JSON (what the robot reads).")
+def hardware(profile, spec, output):
+    """Validate a hardware profile (ports, frame order, calibration, period, watchdog)."""
+    import json
+
+    loaded_spec = None
+    if spec:
+        loaded, _, ok = _load_checked(spec)
+        if not ok:
+            sys.exit(EXIT_INVALID)
+        loaded_spec = loaded.spec
+    data = _load_profile(profile, loaded_spec)
+    if output:
+        from .util import write_atomic
+        write_atomic(output, json.dumps(data, indent=2, sort_keys=True) + "\n")
+        click.echo(f"wrote {output}")
+    else:
+        click.echo(f"{profile}: ok: sensors on {data['sensors']['port']}, motors on {data['motors']['port']}")
+
+
+@main.command()
+@click.argument("spec", type=click.Path(dir_okay=False))
+@click.option("--world", "world_path", required=True, type=click.Path(dir_okay=False))
+@click.option("--hardware", "profile_path", required=True, type=click.Path(dir_okay=False),
+              help="The hardware profile the controller will use (frame order, calibration, period).")
+@click.option("--ports", "ports_file", type=click.Path(dir_okay=False), help="Write the two device paths here (JSON).")
+@click.option("--seed", type=int, default=0, show_default=True)
+@click.option("--max-time", type=float, default=300.0, show_default=True, help="Real seconds to run at most.")
+@click.option("--corrupt", type=float, default=0.0, help="Probability that each sent byte is corrupted.")
+@click.option("--drop", type=float, default=0.0, help="Probability that a sensor frame is not sent.")
+@click.option("--silence-at", type=float, help="Stop sending sensor frames at this second ...")
+@click.option("--silence-for", type=float, default=2.0, show_default=True, help="... for this long.")
+def emulate(spec, world_path, profile_path, ports_file, seed, max_time, corrupt, drop, silence_at, silence_for):
+    """Serve the simulated robot's boards on pseudo-terminals for a compiled controller."""
+    import json
+
+    from .sim.emulate import Emulator, write_ports
+    from .sim.engine import compiled_controller
+
+    loaded, _, ok = _load_checked(spec)
+    if not ok:
+        sys.exit(EXIT_INVALID)
+    world = _load_world(world_path)
+    profile = _load_profile(profile_path, loaded.spec)
+    emulator = Emulator(compiled_controller(loaded.spec, loaded.sources), world, profile, seed,
+                        corrupt, drop, (silence_at, silence_for))
+    ports = emulator.ports()
+    click.echo(f"sensors: {ports['sensors']}\nmotors: {ports['motors']}", err=True)
+    if ports_file:
+        write_ports(ports_file, ports)
+    try:
+        metrics = emulator.run(max_time)
+    except KeyboardInterrupt:
+        metrics = emulator.metrics()
+    finally:
+        emulator.close()
+    click.echo(json.dumps(metrics))
+
+
 if __name__ == "__main__":
     main()

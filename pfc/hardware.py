@@ -1,0 +1,87 @@
+"""Hardware profiles (YAML): ports, baud rates, frame order, calibration, period, watchdog.
+
+`load_profile` validates a profile with positioned errors, and against a spec when given one
+(the frame must list the spec's sensors). The compiled package's run loop reads the same
+profile, as JSON or YAML, with a check of its own, since pfc is not on the robot.
+"""
+
+from __future__ import annotations
+
+import yaml
+
+from . import model as m
+from .diagnostics import did_you_mean
+from .yamlfile import Reader, YamlError, compose
+
+BAUDS = (1200, 2400, 4800, 9600, 19200, 38400, 57600, 115200, 230400, 460800, 921600)
+
+
+def _port(r: Reader, node, where) -> dict | None:
+    keys = r.mapping(node, where, {"port": True, "baud": True, "frame": False})
+    if keys is None or "port" not in keys or "baud" not in keys:
+        return None                       # reported by mapping()
+    port = keys["port"]
+    if not isinstance(port, yaml.ScalarNode) or not str(port.value).strip():
+        r.error(port, where + ".port", "expected a device path or a pyserial URL")
+    baud = r.integer(keys["baud"], where + ".baud")
+    if baud is not None and baud not in BAUDS:
+        r.error(keys["baud"], where + ".baud", f"{baud} is not a standard baud rate",
+                "e.g. 9600, 38400 or 115200")
+    out = {"port": str(getattr(port, "value", "")), "baud": baud}
+    if "frame" in keys:
+        names = r.sequence(keys["frame"], where + ".frame", min_len=1) or []
+        out["frame"] = [str(n.value) for n in names if isinstance(n, yaml.ScalarNode)]
+        out["frame_nodes"] = names
+    return out
+
+
+def load_profile(path: str, spec: m.Spec | None = None, text: str | None = None) -> dict:
+    """The profile as plain data (what the run loop reads); raises YamlError with every problem."""
+    r = Reader(path)
+    root = compose(path, text, "hardware profile")
+    top = r.mapping(root, "", {"name": False, "period_ms": False, "watchdog_ms": False,
+                               "sensors": True, "motors": True, "calibration": False})
+    if top is None:
+        raise YamlError(r.out)
+    profile = {"name": str(top["name"].value) if "name" in top else path}
+    for key in ("period_ms", "watchdog_ms"):
+        if key in top:
+            profile[key] = r.number(top[key], key, positive=True)
+    sensors = _port(r, top["sensors"], "sensors") if "sensors" in top else None
+    motors = _port(r, top["motors"], "motors") if "motors" in top else None
+    if sensors is not None and "frame" not in sensors:
+        r.error(top["sensors"], "sensors", "missing key `frame`", "list the spec's sensors in frame order")
+    calibration = {}
+    if "calibration" in top:
+        cal = r.mapping(top["calibration"], "calibration", {s.name: False for s in spec.sensors} if spec else
+                        {"dist": False, "heading": False, "ir": False})
+        for name, node in (cal or {}).items():
+            sensor = spec.sensor(name) if spec else None
+            kind = sensor.kind if sensor else ("compass" if name == "heading" else "distance")
+            wanted = {"a": True, "b": True, "c": True} if kind == "distance" else {"scale": True, "offset": False}
+            if kind == "landmark":
+                r.error(node, f"calibration.{name}", "landmark receivers send IDs and beams: nothing to calibrate")
+                continue
+            keys = r.mapping(node, f"calibration.{name}", wanted) or {}
+            calibration[name] = {k: r.number(v, f"calibration.{name}.{k}") for k, v in keys.items()}
+    if spec is not None and sensors is not None and "frame" in sensors:
+        names = [s.name for s in spec.sensors]
+        for node, name in zip(sensors["frame_nodes"], sensors["frame"]):
+            if name not in names:
+                r.error(node, "sensors.frame", f"the spec has no sensor `{name}`", did_you_mean(name, names))
+        for name in names:
+            if name not in sensors["frame"]:
+                r.error(top["sensors"], "sensors.frame", f"sensor `{name}` is missing from the frame")
+        for s in spec.sensors:
+            if s.kind in ("distance", "compass") and s.name not in calibration:
+                r.error(root, "calibration", f"no calibration for {s.kind} sensor `{s.name}`",
+                        "distance: {a, b, c} with cm = a / (count - b) - c; compass: {scale, offset}")
+    if r.out:
+        raise YamlError(r.out)
+    sensors.pop("frame_nodes", None)
+    motors.pop("frame_nodes", None)
+    profile.update(sensors=sensors, motors=motors, calibration=calibration)
+    return profile
+
+
+__all__ = ["load_profile", "YamlError"]

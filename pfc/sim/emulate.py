@@ -1,0 +1,141 @@
+"""`pfc emulate`: the simulator acting as the robot's boards on two pseudo-terminals.
+
+The sensor board's side sends S frames of raw values (the hardware profile's calibration,
+inverted) every control period. The locomotion board's side acknowledges each C frame and walks
+the simulated robot with the last command it received. The compiled controller runs unmodified
+against the two device paths. Faults can be injected: byte corruption, dropped frames, silence.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import random
+import time
+import tty
+
+from ..runtime import protocol
+from .engine import Simulation
+
+
+def _raw_pty():
+    master, slave = os.openpty()
+    tty.setraw(slave)           # no line discipline: bytes pass as they are
+    return master, slave, os.ttyname(slave)
+
+
+class Emulator:
+    def __init__(self, package, world, profile: dict, seed: int = 0, corrupt: float = 0.0,
+                 drop: float = 0.0, silence=(None, 0.0)):
+        self.sim = Simulation(package, world, seed)       # its own controller is not used
+        self.t = package.tables
+        self.profile = profile
+        self.period = profile.get("period_ms", self.t.PERIOD_MS) / 1000.0
+        self.faults = random.Random(seed + 1)
+        self.corrupt, self.drop = corrupt, drop
+        self.silence_at, self.silence_for = silence
+        self.sensor_master, self._sensor_slave, self.sensor_path = _raw_pty()
+        self.motor_master, self._motor_slave, self.motor_path = _raw_pty()
+        os.set_blocking(self.motor_master, False)
+        self.reader = protocol.FrameReader()
+        self.command = None               # (name, left, right) last received
+        self.sent = self.received = self.seq = 0
+        self.ticks = 0
+        self._command_index = {name: i for i, name in enumerate(self.t.COMMANDS)}
+
+    # ------------------------------------------------------------ the sensor board
+    def raw_fields(self, readings: dict) -> list[str]:
+        cal = self.profile.get("calibration", {})
+        fields = []
+        for name in self.profile["sensors"]["frame"]:
+            kind = next(k for n, k, _, _, _ in self.t.SENSORS if n == name)
+            value = readings[name]
+            if kind == "distance":
+                a, b, c = cal[name]["a"], cal[name]["b"], cal[name]["c"]
+                fields += [str(max(0, min(255, round(b + a / (d + c))))) for d in value]
+            elif kind == "compass":
+                scale, offset = cal[name]["scale"], cal[name].get("offset", 0)
+                fields.append(str(round(((value - offset) % 360) / scale) % round(360 / scale)))
+            else:
+                fields += ["-" if r is None else ("W" if r["beam"] == "wide" else "S") + str(r["id"])
+                           for r in value]
+        return fields
+
+    def send_sensors(self, readings, now):
+        if self.silence_at is not None and self.silence_at <= now < self.silence_at + self.silence_for:
+            return                                          # the sensor board has gone quiet
+        if self.faults.random() < self.drop:
+            return
+        frame = bytearray(protocol.encode("S", self.seq, self.raw_fields(readings)))
+        self.seq += 1
+        for i in range(len(frame)):
+            if self.faults.random() < self.corrupt:
+                frame[i] ^= 1 << self.faults.randrange(8)
+        os.write(self.sensor_master, bytes(frame))
+        self.sent += 1
+
+    # ------------------------------------------------------------ the locomotion board
+    def read_commands(self):
+        try:
+            data = os.read(self.motor_master, 4096)
+        except (BlockingIOError, OSError):
+            return
+        for kind, seq, fields in self.reader.feed(data):
+            if kind == "C" and len(fields) == 3 and fields[0] in self._command_index:
+                self.command = (fields[0], int(fields[1]), int(fields[2]))
+                self.received += 1
+                os.write(self.motor_master, protocol.encode("A", seq))
+
+    # ------------------------------------------------------------ the loop
+    def step(self, now: float):
+        sim = self.sim
+        near = sim.nearby()
+        self.send_sensors(sim.readings(near), now)
+        self.read_commands()
+        if self.command is not None:
+            name, left, right = self.command
+            sim.move(self._command_index[name], (left, right), near)
+        self.ticks += 1
+
+    def arrived(self) -> bool:
+        route = self.sim.world.mission.get("route") or []
+        lm = self.sim.world.landmark(route[-1]) if route else None
+        if lm is None:
+            return False
+        return (self.sim.x - lm.at[0]) ** 2 + (self.sim.y - lm.at[1]) ** 2 <= lm.short_radius ** 2
+
+    def run(self, max_time: float, until_arrival: bool = True) -> dict:
+        start = time.monotonic()
+        next_at = start
+        while True:
+            now = time.monotonic() - start
+            if now >= max_time or (until_arrival and self.arrived()):
+                break
+            self.step(now)
+            next_at += self.period
+            time.sleep(max(0.0, next_at - time.monotonic()))
+        return self.metrics()
+
+    def metrics(self) -> dict:
+        s = self.sim
+        return {"ticks": self.ticks, "frames_sent": self.sent, "commands_received": self.received,
+                "last_command": self.command[0] if self.command else None, "x": round(s.x, 1),
+                "y": round(s.y, 1), "path_length_cm": round(s.path, 1), "collisions": s.collisions,
+                "arrived": self.arrived(), "command_frames": self.reader.counters.as_dict()}
+
+    def ports(self) -> dict:
+        return {"sensors": self.sensor_path, "motors": self.motor_path}
+
+    def close(self):
+        for fd in (self.sensor_master, self._sensor_slave, self.motor_master, self._motor_slave):
+            try:
+                os.close(fd)
+            except OSError:
+                pass
+
+
+def write_ports(path: str, ports: dict) -> None:
+    tmp = path + ".tmp"
+    with open(tmp, "w", encoding="utf-8") as f:
+        json.dump(ports, f)
+    os.replace(tmp, path)
