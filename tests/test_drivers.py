@@ -1,0 +1,125 @@
+"""End to end over real pseudo-terminals: `pfc emulate` serves the simulated robot's boards and
+the compiled package's run loop drives it; then with faults injected."""
+
+import json
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from conftest import ROOT, pfc_command
+
+PERIOD_MS, WATCHDOG_MS = 50, 150
+
+
+@pytest.fixture(scope="module")
+def robot(tmp_path_factory):
+    """The opposite-shift spec compiled into a folder of its own, as on the robot."""
+    root = tmp_path_factory.mktemp("robot")
+    done = subprocess.run(pfc_command() + ["compile", "specs/quadruped_opposite.pf", "-o",
+                                           str(root / "quadruped_opposite")], cwd=ROOT, capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    return root
+
+
+def start_emulator(tmp_path, *extra, world="t_junction", max_time=30):
+    hw = tmp_path / "hw.yaml"
+    hw.write_text(f"period_ms: {PERIOD_MS}\nwatchdog_ms: {WATCHDOG_MS}\n"
+                  "sensors: {port: pty, baud: 115200, frame: [dist, heading, ir]}\n"
+                  "motors: {port: pty, baud: 115200}\n"
+                  "calibration:\n  dist: {a: 2034, b: 50, c: 4.5}\n  heading: {scale: 45, offset: 0}\n")
+    ports = tmp_path / "ports.json"
+    emu = subprocess.Popen(pfc_command() + ["emulate", "specs/quadruped_opposite.pf", "--world",
+                                            f"specs/worlds/{world}.yaml", "--hardware", str(hw), "--ports", str(ports),
+                                            "--max-time", str(max_time), *extra],
+                           cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 30
+    while not ports.exists():
+        assert emu.poll() is None, emu.stderr.read()
+        assert time.monotonic() < deadline, "the emulator never wrote its ports"
+        time.sleep(0.05)
+    paths = json.loads(ports.read_text())
+    profile = tmp_path / "hw.json"
+    profile.write_text(json.dumps({"period_ms": PERIOD_MS, "watchdog_ms": WATCHDOG_MS,
+                                   "sensors": {"port": paths["sensors"], "baud": 115200,
+                                               "frame": ["dist", "heading", "ir"]},
+                                   "motors": {"port": paths["motors"], "baud": 115200},
+                                   "calibration": {"dist": {"a": 2034, "b": 50, "c": 4.5},
+                                                   "heading": {"scale": 45, "offset": 0}}}))
+    mission = tmp_path / "mission.json"
+    mission.write_text(json.dumps({"route": [1, 2, 3], "bearings": {"1-2": 0, "2-3": 90}}))
+    return emu, profile, mission
+
+
+def run_controller(robot, profile, mission, log, ticks):
+    return subprocess.run([sys.executable, "-m", "quadruped_opposite", "--hardware", str(profile),
+                           "--mission", str(mission), "--log", str(log), "--ticks", str(ticks)],
+                          cwd=robot, capture_output=True, text=True, timeout=120)
+
+
+def read_log(path):
+    return [json.loads(line) for line in path.read_text().splitlines()]
+
+
+def test_the_compiled_controller_drives_the_emulated_robot(robot, tmp_path):
+    emu, profile, mission = start_emulator(tmp_path)
+    log = tmp_path / "run.jsonl"
+    done = run_controller(robot, profile, mission, log, ticks=300)
+    assert done.returncode == 0, done.stderr
+    emu.send_signal(signal.SIGINT)
+    metrics = json.loads(emu.communicate(timeout=30)[0].splitlines()[-1])
+    ticks = read_log(log)
+    decided = [t for t in ticks if "decision" in t]
+    assert len(decided) > 100
+    assert {t["decision"]["mode"] for t in decided} >= {"Blindness", "Found"}
+    assert metrics["commands_received"] > 100 and metrics["path_length_cm"] > 150
+    assert metrics["command_frames"]["bad_crc"] == 0
+    assert ticks[-1]["counters"]["sensors"]["frames"] > 100
+
+
+def test_silence_stops_the_robot_within_a_period_then_it_resumes(robot, tmp_path):
+    emu, profile, mission = start_emulator(tmp_path, "--silence-at", "3", "--silence-for", "1.5")
+    log = tmp_path / "run.jsonl"
+    done = run_controller(robot, profile, mission, log, ticks=140)
+    assert done.returncode == 0, done.stderr
+    emu.send_signal(signal.SIGINT)
+    emu.communicate(timeout=30)
+    ticks = read_log(log)
+    # the first Stop after frames had flowed: the last decision is at most deadline + a period earlier
+    first = next(i for i, t in enumerate(ticks) if i > 10 and t.get("watchdog"))
+    last_ok = max(i for i in range(first) if "decision" in ticks[i])
+    gap = ticks[first]["t"] - ticks[last_ok]["t"]
+    assert gap <= (WATCHDOG_MS + 2 * PERIOD_MS) / 1000, gap
+    assert any("decision" in t for t in ticks[first:])           # frames came back: it drives again
+    assert sum(1 for t in ticks[first:] if t.get("watchdog")) >= int(1.0 * 1000 / PERIOD_MS)
+
+
+def test_corrupted_bytes_are_rejected_and_the_loop_carries_on(robot, tmp_path):
+    emu, profile, mission = start_emulator(tmp_path, "--corrupt", "0.01")
+    log = tmp_path / "run.jsonl"
+    done = run_controller(robot, profile, mission, log, ticks=120)
+    assert done.returncode == 0, done.stderr
+    emu.send_signal(signal.SIGINT)
+    emu.communicate(timeout=30)
+    counters = read_log(log)[-1]["counters"]["sensors"]
+    assert counters["bad_crc"] + counters["malformed"] > 0      # ~45% of 80-byte frames hit at 1 %/byte
+    assert counters["frames"] > 20                              # and the intact ones still arrive
+
+
+def test_losing_the_port_stops_and_sigterm_exits_cleanly(robot, tmp_path):
+    emu, profile, mission = start_emulator(tmp_path, max_time=2)
+    log = tmp_path / "run.jsonl"
+    ctl = subprocess.Popen([sys.executable, "-m", "quadruped_opposite", "--hardware", str(profile),
+                            "--mission", str(mission), "--log", str(log)], cwd=robot,
+                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    emu.communicate(timeout=30)                    # the emulator ends: its ports go away
+    time.sleep(1.0)
+    ctl.send_signal(signal.SIGTERM)
+    out, err = ctl.communicate(timeout=30)
+    assert ctl.returncode == 0, err
+    ticks = read_log(log)
+    after = [t for t in ticks if t["t"] >= ticks[-1]["t"] - 0.5]
+    assert after and all(t["behavior"] == "Stop" for t in after)
+    assert ticks[-1]["counters"]["lost"] >= 1
