@@ -403,5 +403,34 @@ def emulate(spec, world_path, profile_path, ports_file, seed, max_time, corrupt,
     click.echo(json.dumps(metrics))
 
 
+@main.command()
+@click.argument("package", type=click.Path(file_okay=False, exists=True))
+@click.option("--to", "target", required=True, help="A local folder, or [user@]host:/path over ssh.")
+@click.option("--dry-run", is_flag=True, help="Say what would change; change nothing.")
+@click.option("--port", type=int, help="ssh port.")
+@click.option("--identity", type=click.Path(dir_okay=False), help="ssh private key.")
+@click.option("--ssh-option", "ssh_options", multiple=True, help="Passed to ssh and scp as -o OPTION.")
+def deploy(package, target, dry_run, port, identity, ssh_options):
+    """Copy a compiled PACKAGE to the robot: versioned, checked, swapped in atomically."""
+    from .deploy import DeployError, deploy_local, deploy_ssh, parse_target
+
+    host, path = parse_target(target)
+    try:
+        if host is None:
+            steps = deploy_local(package, path, dry_run)
+        else:
+            options = (["-p", str(port)] if port else []) + (["-i", identity] if identity else [])
+            for opt in ssh_options:
+                options += ["-o", opt]
+            steps = deploy_ssh(package, host, path, options, dry_run)
+    except DeployError as e:
+        click.echo(f"pfc: error: {e}", err=True)
+        sys.exit(EXIT_INVALID)
+    except OSError as e:
+        click.echo(f"pfc: error: {e}; the live version is unchanged", err=True)
+        sys.exit(EXIT_INVALID)
+    click.echo(("dry run: " if dry_run else "") + "\n".join(steps))
+
+
 if __name__ == "__main__":
     main()

@@ -1,0 +1,177 @@
+"""`pfc deploy`: copy a compiled package to a robot (a local folder, or user@host:/path over ssh).
+
+The target holds versioned folders and a `current` link:
+
+    TARGET/versions/<package>-<spec sha256, 12 hex>/<package>/...
+    TARGET/current -> versions/<...>
+
+A new version is copied beside the live one under a temporary name, its files are checked
+against the manifest's hashes where they landed, and only then is it renamed into place and
+`current` swapped with a single rename. Until that last step the previous version stays live,
+so an interrupted or failed deploy changes nothing the robot runs.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import re
+import shlex
+import shutil
+import subprocess
+import tempfile
+
+MANIFEST = "manifest.json"
+
+
+class DeployError(Exception):
+    """Why a deploy was refused or failed; nothing live was changed."""
+
+
+def _sha(path: str) -> str:
+    with open(path, "rb") as f:
+        return hashlib.sha256(f.read()).hexdigest()
+
+
+def verified_package(folder: str) -> tuple[str, dict]:
+    """(package name, manifest) of a compiled package whose files match its manifest."""
+    folder = os.path.normpath(folder)
+    try:
+        with open(os.path.join(folder, MANIFEST), encoding="utf-8") as f:
+            manifest = json.load(f)
+    except (OSError, ValueError) as e:
+        raise DeployError(f"{folder} is not a compiled package (no readable {MANIFEST}: {e})") from None
+    if manifest.get("generator") != "pfc" or not isinstance(manifest.get("files"), dict):
+        raise DeployError(f"{folder}/{MANIFEST} was not written by pfc compile")
+    problems = []
+    for name, digest in sorted(manifest["files"].items()):
+        path = os.path.join(folder, name)
+        if not os.path.isfile(path):
+            problems.append(f"{name} is missing")
+        elif _sha(path) != digest:
+            problems.append(f"{name} does not match the manifest (edited after compiling?)")
+    extra = sorted(set(os.listdir(folder)) - set(manifest["files"]) - {MANIFEST, "__pycache__"})
+    problems += [f"{name} is not in the manifest" for name in extra]
+    if problems:
+        raise DeployError(f"refusing to deploy {folder}: " + "; ".join(problems))
+    return os.path.basename(folder), manifest
+
+
+def version_id(package: str, manifest: dict) -> str:
+    return f"{package}-{manifest['spec_sha256'][:12]}"
+
+
+def parse_target(target: str):
+    """(None, path) for a local folder; ((user@)host, path) for `[user@]host:/path`."""
+    m = re.match(r"^((?:[^@/:\s]+@)?[^@/:\s]+):(.+)$", target)
+    if m and not os.path.exists(target):
+        return m.group(1), m.group(2)
+    return None, target
+
+
+def plan(package: str, manifest: dict, current: dict | None) -> list[str]:
+    """What a deploy would change, as lines (for --dry-run)."""
+    vid = version_id(package, manifest)
+    if current is None:
+        return [f"install {vid} (nothing is deployed yet)"] + [f"  add {f}" for f in sorted(manifest["files"])]
+    if current.get("version") == vid:
+        return [f"{vid} is already current: nothing to do"]
+    lines = [f"replace {current.get('version')} with {vid}"]
+    old = current.get("files", {})
+    for name in sorted(set(old) | set(manifest["files"])):
+        if name not in old:
+            lines.append(f"  add {name}")
+        elif name not in manifest["files"]:
+            lines.append(f"  remove {name}")
+        elif old[name] != manifest["files"][name]:
+            lines.append(f"  change {name}")
+    return lines
+
+
+# ---------------------------------------------------------------- a local folder
+
+def _local_current(root: str) -> dict | None:
+    link = os.path.join(root, "current")
+    if not os.path.islink(link):
+        return None
+    version = os.path.basename(os.readlink(link))
+    package = version.rsplit("-", 1)[0]
+    try:
+        with open(os.path.join(root, "versions", version, package, MANIFEST), encoding="utf-8") as f:
+            return {"version": version, "files": json.load(f)["files"]}
+    except (OSError, ValueError, KeyError):
+        return {"version": version, "files": {}}
+
+
+def deploy_local(folder: str, root: str, dry_run: bool = False) -> list[str]:
+    package, manifest = verified_package(folder)
+    vid = version_id(package, manifest)
+    steps = plan(package, manifest, _local_current(root))
+    if dry_run or steps[0].endswith("nothing to do"):
+        return steps
+    versions = os.path.join(root, "versions")
+    os.makedirs(versions, exist_ok=True)
+    final = os.path.join(versions, vid)
+    if not os.path.isdir(final):
+        tmp = tempfile.mkdtemp(prefix=f".{vid}.", dir=versions)
+        try:
+            shutil.copytree(folder, os.path.join(tmp, package), ignore=shutil.ignore_patterns("__pycache__"))
+            for name, digest in manifest["files"].items():              # check where it landed
+                if _sha(os.path.join(tmp, package, name)) != digest:
+                    raise DeployError(f"{name} changed while it was copied; nothing was changed")
+            os.rename(tmp, final)
+        except BaseException:
+            shutil.rmtree(tmp, ignore_errors=True)
+            raise
+    link_tmp = os.path.join(root, f".current.{os.getpid()}")
+    os.symlink(os.path.join("versions", vid), link_tmp)
+    os.replace(link_tmp, os.path.join(root, "current"))            # the one step that goes live
+    return steps + [f"{root}/current -> versions/{vid}"]
+
+
+# ---------------------------------------------------------------- over ssh
+
+def _ssh(host, options, command: str, check=True) -> subprocess.CompletedProcess:
+    done = subprocess.run(["ssh", *options, host, command], capture_output=True, text=True, timeout=120)
+    if check and done.returncode != 0:
+        raise DeployError(f"ssh {host} failed ({done.returncode}): {done.stderr.strip() or done.stdout.strip()}")
+    return done
+
+
+def deploy_ssh(folder: str, host: str, root: str, options=(), dry_run: bool = False) -> list[str]:
+    package, manifest = verified_package(folder)
+    vid = version_id(package, manifest)
+    q = shlex.quote
+    probe = _ssh(host, options, f"readlink {q(root + '/current')} 2>/dev/null; "
+                               f"cat {q(root)}/current/{q(package)}/{MANIFEST} 2>/dev/null", check=False)
+    current = None
+    if probe.stdout.strip():
+        first, _, rest = probe.stdout.partition("\n")
+        try:
+            current = {"version": os.path.basename(first.strip()), "files": json.loads(rest)["files"]}
+        except (ValueError, KeyError):
+            current = {"version": os.path.basename(first.strip()), "files": {}}
+    steps = plan(package, manifest, current)
+    if dry_run or steps[0].endswith("nothing to do"):
+        return steps
+    tmp = f"{root}/versions/.{vid}.tmp"
+    _ssh(host, options, f"mkdir -p {q(root)}/versions && rm -rf {q(tmp)} && mkdir -p {q(tmp)}")
+    port_options = [o.replace("-p", "-P", 1) if o.startswith("-p") else o for o in options]
+    files = [os.path.join(folder, name) for name in sorted(manifest["files"])] + [os.path.join(folder, MANIFEST)]
+    done = subprocess.run(["scp", "-q", *port_options, *files, f"{host}:{tmp}/"], capture_output=True,
+                          text=True, timeout=300)
+    if done.returncode != 0:
+        _ssh(host, options, f"rm -rf {q(tmp)}", check=False)
+        raise DeployError(f"copying to {host} failed: {done.stderr.strip()}; the live version is unchanged")
+    sums = _ssh(host, options, f"cd {q(tmp)} && sha256sum " + " ".join(q(n) for n in sorted(manifest["files"])))
+    landed = {line.split()[1].lstrip("*"): line.split()[0] for line in sums.stdout.splitlines() if line.strip()}
+    if landed != manifest["files"]:
+        _ssh(host, options, f"rm -rf {q(tmp)}", check=False)
+        raise DeployError(f"the files on {host} do not match the manifest; the live version is unchanged")
+    final = f"{root}/versions/{vid}"
+    _ssh(host, options,
+         f"set -e; if [ ! -d {q(final)} ]; then mkdir {q(tmp)}.pkg && mv {q(tmp)} {q(tmp)}.pkg/{q(package)} "
+         f"&& mv {q(tmp)}.pkg {q(final)}; else rm -rf {q(tmp)}; fi; "
+         f"ln -sfn versions/{q(vid)} {q(root)}/.current.new && mv -T {q(root)}/.current.new {q(root)}/current")
+    return steps + [f"{host}:{root}/current -> versions/{vid}"]

@@ -1,0 +1,138 @@
+"""`pfc deploy`: to a real folder, and over real ssh to an sshd on 127.0.0.1 that the fixture starts."""
+
+import json
+import os
+import shutil
+import socket
+import subprocess
+import sys
+import time
+
+import pytest
+
+from conftest import ROOT, run_pfc
+
+SSHD = shutil.which("sshd") or ("/usr/sbin/sshd" if os.path.exists("/usr/sbin/sshd") else None)
+
+
+@pytest.fixture
+def package(tmp_path):
+    folder = tmp_path / "pkg" / "quadruped"
+    shutil.copytree(ROOT / "generated" / "quadruped", folder, ignore=shutil.ignore_patterns("__pycache__"))
+    return folder
+
+
+def live_decision(root):
+    done = subprocess.run([sys.executable, "-S", "-c", "import quadruped; print(quadruped.Controller({'route': [1, 2]})"
+                           ".step({'dist': [100] * 8, 'heading': 0, 'ir': [None] * 7}).behavior)"],
+                          cwd=os.path.join(root, "current"), capture_output=True, text=True)
+    return done.stdout.strip() or done.stderr
+
+
+def test_deploy_to_a_folder_is_versioned_and_swapped(package, tmp_path):
+    target = tmp_path / "robot"
+    dry = run_pfc("deploy", str(package), "--to", str(target), "--dry-run")
+    assert dry.returncode == 0 and dry.stdout.startswith("dry run: install quadruped-") and not target.exists()
+    r = run_pfc("deploy", str(package), "--to", str(target))
+    assert r.returncode == 0, r.stderr
+    version = os.readlink(target / "current")
+    assert version.startswith("versions/quadruped-") and live_decision(target) == "GoForward"
+    again = run_pfc("deploy", str(package), "--to", str(target))
+    assert "already current" in again.stdout and os.readlink(target / "current") == version
+
+
+def test_a_package_that_does_not_match_its_manifest_is_refused(package, tmp_path):
+    target = tmp_path / "robot"
+    assert run_pfc("deploy", str(package), "--to", str(target)).returncode == 0
+    before = os.readlink(target / "current")
+    with open(package / "tables.py", "a") as f:
+        f.write("# edited by hand\n")
+    r = run_pfc("deploy", str(package), "--to", str(target))
+    assert r.returncode == 1 and "tables.py does not match the manifest" in r.stderr
+    (package / "notes.txt").write_text("x")
+    r = run_pfc("deploy", str(package), "--to", str(target))
+    assert "notes.txt is not in the manifest" in r.stderr
+    assert os.readlink(target / "current") == before and live_decision(target) == "GoForward"
+
+
+def test_a_copy_failing_midway_leaves_the_live_version(package, tmp_path, monkeypatch):
+    from pfc import deploy
+
+    target = tmp_path / "robot"
+    deploy.deploy_local(str(package), str(target))
+    before = os.readlink(target / "current")
+    other = tmp_path / "pkg2" / "quadruped"
+    shutil.copytree(ROOT / "generated" / "quadruped_opposite", other)
+    manifest = json.loads((other / "manifest.json").read_text())
+    real_copy = shutil.copyfile
+    count = []
+
+    def failing_copy(src, dst, **kw):       # the disk fills up at the third file
+        count.append(src)
+        if len(count) == 3:
+            raise OSError(28, "No space left on device")
+        return real_copy(src, dst, **kw)
+
+    monkeypatch.setattr(shutil, "copyfile", failing_copy)
+    with pytest.raises(OSError):
+        deploy.deploy_local(str(other), str(target))
+    assert os.readlink(target / "current") == before
+    assert sorted(os.listdir(target / "versions")) == [os.path.basename(before)]      # no half version left
+    assert manifest["spec"] == "quadruped_opposite.pf"
+
+
+def free_port():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture
+def sshd(tmp_path):
+    if SSHD is None:
+        pytest.skip("openssh-server is installed by .ci/run")
+    d = tmp_path / "sshd"
+    d.mkdir()
+    subprocess.run(["ssh-keygen", "-q", "-t", "ed25519", "-N", "", "-f", str(d / "host")], check=True)
+    subprocess.run(["ssh-keygen", "-q", "-t", "ed25519", "-N", "", "-f", str(d / "user")], check=True)
+    shutil.copy(d / "user.pub", d / "authorized_keys")
+    os.chmod(d / "authorized_keys", 0o600)
+    port = free_port()
+    (d / "config").write_text(
+        f"Port {port}\nListenAddress 127.0.0.1\nHostKey {d / 'host'}\nAuthorizedKeysFile {d / 'authorized_keys'}\n"
+        f"PidFile {d / 'pid'}\nPasswordAuthentication no\nKbdInteractiveAuthentication no\nUsePAM no\n"
+        "StrictModes no\nPermitRootLogin prohibit-password\nSubsystem sftp internal-sftp\n")
+    os.makedirs("/run/sshd", exist_ok=True)
+    proc = subprocess.Popen([SSHD, "-D", "-e", "-f", str(d / "config")], stderr=subprocess.PIPE)
+    options = ["-p", str(port), "-i", str(d / "user"), "-o", "StrictHostKeyChecking=no",
+               "-o", "UserKnownHostsFile=/dev/null", "-o", "BatchMode=yes", "-o", "LogLevel=ERROR"]
+    deadline = time.monotonic() + 15
+    while subprocess.run(["ssh", *options, "127.0.0.1", "true"], capture_output=True).returncode != 0:
+        assert proc.poll() is None, proc.stderr.read().decode()
+        assert time.monotonic() < deadline, "sshd did not come up"
+        time.sleep(0.2)
+    yield port, d / "user"
+    proc.terminate()
+    proc.wait(timeout=10)
+
+
+def test_deploy_over_ssh_on_loopback(package, tmp_path, sshd):
+    port, key = sshd
+    target = tmp_path / "remote"
+    user = os.environ.get("USER") or "root"
+    args = ["--port", str(port), "--identity", str(key), "--ssh-option", "StrictHostKeyChecking=no",
+            "--ssh-option", "UserKnownHostsFile=/dev/null", "--ssh-option", "BatchMode=yes",
+            "--ssh-option", "LogLevel=ERROR"]
+    dry = run_pfc("deploy", str(package), "--to", f"{user}@127.0.0.1:{target}", "--dry-run", *args)
+    assert dry.returncode == 0, dry.stderr
+    assert "install quadruped-" in dry.stdout and not target.exists()
+    r = run_pfc("deploy", str(package), "--to", f"{user}@127.0.0.1:{target}", *args)
+    assert r.returncode == 0, r.stderr
+    assert os.readlink(target / "current").startswith("versions/quadruped-")
+    assert live_decision(target) == "GoForward"
+    manifest = json.loads((package / "manifest.json").read_text())
+    for name, digest in manifest["files"].items():
+        import hashlib
+        assert hashlib.sha256((target / "current" / "quadruped" / name).read_bytes()).hexdigest() == digest
+    again = run_pfc("deploy", str(package), "--to", f"{user}@127.0.0.1:{target}", *args)
+    assert "already current" in again.stdout
