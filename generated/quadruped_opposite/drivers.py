@@ -169,6 +169,8 @@ class RunLoop:
         now = self.clock()
         entry = {"t": round(now, 3)}
         latest = self.latest
+        if latest is not None:
+            entry["frame_age_s"] = round(now - latest[0], 3)   # since the last valid sensor frame
         if latest is None or now - latest[0] > self.deadline:
             self.command(STOP, self.ctl.strides)          # the sensors went quiet: stop first
             self.stops += 1
