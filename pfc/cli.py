@@ -376,7 +376,10 @@ def hardware(profile, spec, output):
 @click.option("--drop", type=float, default=0.0, help="Probability that a sensor frame is not sent.")
 @click.option("--silence-at", type=float, help="Stop sending sensor frames at this second ...")
 @click.option("--silence-for", type=float, default=2.0, show_default=True, help="... for this long.")
-def emulate(spec, world_path, profile_path, ports_file, seed, max_time, corrupt, drop, silence_at, silence_for):
+@click.option("--link-dir", type=click.Path(file_okay=False), help="Serve the ports as symlinks in this folder.")
+@click.option("--reopen-at", type=float, help="Close and reopen both ports at this second (needs --link-dir).")
+def emulate(spec, world_path, profile_path, ports_file, seed, max_time, corrupt, drop, silence_at, silence_for,
+            link_dir, reopen_at):
     """Serve the simulated robot's boards on pseudo-terminals for a compiled controller."""
     import json
 
@@ -388,8 +391,13 @@ def emulate(spec, world_path, profile_path, ports_file, seed, max_time, corrupt,
         sys.exit(EXIT_INVALID)
     world = _load_world(world_path)
     profile = _load_profile(profile_path, loaded.spec)
+    if reopen_at is not None and not link_dir:
+        _fail_usage("--reopen-at needs --link-dir: a reopened pseudo-terminal gets a new path")
+    if link_dir:
+        import os
+        os.makedirs(link_dir, exist_ok=True)
     emulator = Emulator(compiled_controller(loaded.spec, loaded.sources), world, profile, seed,
-                        corrupt, drop, (silence_at, silence_for))
+                        corrupt, drop, (silence_at, silence_for), link_dir, reopen_at)
     ports = emulator.ports()
     click.echo(f"sensors: {ports['sensors']}\nmotors: {ports['motors']}", err=True)
     if ports_file:

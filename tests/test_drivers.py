@@ -108,6 +108,21 @@ def test_corrupted_bytes_are_rejected_and_the_loop_carries_on(robot, tmp_path):
     assert counters["frames"] > 20                              # and the intact ones still arrive
 
 
+def test_the_emulator_closing_and_reopening_its_end(robot, tmp_path):
+    links = tmp_path / "dev"
+    emu, profile, mission = start_emulator(tmp_path, "--link-dir", str(links), "--reopen-at", "3")
+    log = tmp_path / "run.jsonl"
+    done = run_controller(robot, profile, mission, log, ticks=160)
+    assert done.returncode == 0, done.stderr
+    emu.send_signal(signal.SIGINT)
+    metrics = json.loads(emu.communicate(timeout=30)[0].splitlines()[-1])
+    assert metrics["reopened"] == 1
+    ticks = read_log(log)
+    lost_at = next(i for i, t in enumerate(ticks) if t["counters"]["lost"] >= 1)
+    assert ticks[lost_at]["behavior"] == "Stop" and ticks[lost_at]["port_lost"]   # stopped at once
+    assert any("decision" in t for t in ticks[lost_at + 2:])    # reconnected: it drives again
+
+
 def test_losing_the_port_stops_and_sigterm_exits_cleanly(robot, tmp_path):
     emu, profile, mission = start_emulator(tmp_path, max_time=2)
     log = tmp_path / "run.jsonl"

@@ -146,6 +146,7 @@ class RunLoop:
         self.latest = None                # (receive time, readings)
         self.rejected = 0                 # frames that were valid but unreadable as readings
         self.stops = 0
+        self.lost_seen = 0                # port losses already answered with a Stop
         self.quit = threading.Event()
         s, mo = profile["sensors"], profile["motors"]
         self.sensors = Link(s["port"], s.get("baud", 38400), self._on_sensor, "sensors")
@@ -169,7 +170,13 @@ class RunLoop:
         latest = self.latest
         if latest is not None:
             entry["frame_age_s"] = round(now - latest[0], 3)   # since the last valid sensor frame
-        if latest is None or now - latest[0] > self.deadline:
+        lost = self.sensors.lost + self.motors.lost
+        if lost > self.lost_seen:                          # a port went away: stop, if we still can
+            self.lost_seen = lost
+            self.command(STOP, self.ctl.strides)
+            self.stops += 1
+            entry.update(port_lost=True, behavior=STOP)
+        elif latest is None or now - latest[0] > self.deadline:
             self.command(STOP, self.ctl.strides)          # the sensors went quiet: stop first
             self.stops += 1
             entry.update(watchdog=True, behavior=STOP)

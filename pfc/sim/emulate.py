@@ -26,7 +26,8 @@ def _raw_pty():
 
 class Emulator:
     def __init__(self, package, world, profile: dict, seed: int = 0, corrupt: float = 0.0,
-                 drop: float = 0.0, silence=(None, 0.0)):
+                 drop: float = 0.0, silence=(None, 0.0), link_dir: str | None = None,
+                 reopen_at: float | None = None):
         self.sim = Simulation(package, world, seed)       # its own controller is not used
         self.t = package.tables
         self.profile = profile
@@ -34,14 +35,35 @@ class Emulator:
         self.faults = random.Random(seed + 1)
         self.corrupt, self.drop = corrupt, drop
         self.silence_at, self.silence_for = silence
-        self.sensor_master, self._sensor_slave, self.sensor_path = _raw_pty()
-        self.motor_master, self._motor_slave, self.motor_path = _raw_pty()
-        os.set_blocking(self.motor_master, False)
+        # With a link folder the ports are symlinks there (like /dev/serial/by-id): a stable
+        # path the controller can reopen after the emulator closes and reopens its end.
+        self.link_dir, self.reopen_at, self.reopened = link_dir, reopen_at, 0
+        self._open_ports()
         self.reader = protocol.FrameReader()
         self.command = None               # (name, left, right) last received
         self.sent = self.received = self.seq = 0
         self.ticks = 0
         self._command_index = {name: i for i, name in enumerate(self.t.COMMANDS)}
+
+    def _open_ports(self):
+        self.sensor_master, self._sensor_slave, self.sensor_path = _raw_pty()
+        self.motor_master, self._motor_slave, self.motor_path = _raw_pty()
+        os.set_blocking(self.motor_master, False)
+        if self.link_dir:
+            for name, target in (("sensors", self.sensor_path), ("motors", self.motor_path)):
+                link = os.path.join(self.link_dir, name)
+                tmp = link + ".new"
+                if os.path.lexists(tmp):
+                    os.unlink(tmp)
+                os.symlink(target, tmp)
+                os.replace(tmp, link)                       # repointed in one step
+
+    def reopen(self):
+        """Close both ends, as a board that resets does, and open new ones."""
+        self.close()
+        self._open_ports()
+        self.reader = protocol.FrameReader()
+        self.reopened += 1
 
     # ------------------------------------------------------------ the sensor board
     def raw_fields(self, readings: dict) -> list[str]:
@@ -111,6 +133,8 @@ class Emulator:
             now = time.monotonic() - start
             if now >= max_time or (until_arrival and self.arrived()):
                 break
+            if self.reopen_at is not None and now >= self.reopen_at and not self.reopened:
+                self.reopen()
             self.step(now)
             next_at += self.period
             time.sleep(max(0.0, next_at - time.monotonic()))
@@ -121,9 +145,12 @@ class Emulator:
         return {"ticks": self.ticks, "frames_sent": self.sent, "commands_received": self.received,
                 "last_command": self.command[0] if self.command else None, "x": round(s.x, 1),
                 "y": round(s.y, 1), "path_length_cm": round(s.path, 1), "collisions": s.collisions,
-                "arrived": self.arrived(), "command_frames": self.reader.counters.as_dict()}
+                "arrived": self.arrived(), "reopened": self.reopened,
+                "command_frames": self.reader.counters.as_dict()}
 
     def ports(self) -> dict:
+        if self.link_dir:
+            return {"sensors": os.path.join(self.link_dir, "sensors"), "motors": os.path.join(self.link_dir, "motors")}
         return {"sensors": self.sensor_path, "motors": self.motor_path}
 
     def close(self):
