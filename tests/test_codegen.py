@@ -94,7 +94,7 @@ def test_compile_cli_writes_a_package(tmp_path):
     r = run_pfc("compile", "specs/quadruped.pf", "-o", str(out))
     assert r.returncode == 0, r.stderr
     assert sorted(os.listdir(out)) == ["__init__.py", "__main__.py", "drivers.py", "engine.py", "manifest.json",
-                                       "pf.py", "protocol.py", "tables.py"]
+                                       "miniyaml.py", "pf.py", "protocol.py", "tables.py"]
     assert [p for p in os.listdir(tmp_path) if p.startswith(".")] == []       # no temporary folders left
 
 

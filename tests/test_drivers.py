@@ -138,3 +138,35 @@ def test_losing_the_port_stops_and_sigterm_exits_cleanly(robot, tmp_path):
     after = [t for t in ticks if t["t"] >= ticks[-1]["t"] - 0.5]
     assert after and all(t["behavior"] == "Stop" for t in after)
     assert ticks[-1]["counters"]["lost"] >= 1
+
+
+def test_yaml_profile_and_mission_on_a_robot_with_only_pyserial(robot, tmp_path):
+    """The run loop reads the YAML files with its own subset reader when PyYAML is absent."""
+    import os
+    import serial
+
+    only = tmp_path / "site"
+    only.mkdir()
+    os.symlink(serial.__path__[0], only / "serial")          # pyserial, and nothing else
+    emu, profile_json, _ = start_emulator(tmp_path)
+    paths = json.loads(profile_json.read_text())
+    profile = tmp_path / "robot.yaml"
+    profile.write_text(
+        f"# as written by hand on the robot\nperiod_ms: {PERIOD_MS}\nwatchdog_ms: {WATCHDOG_MS}\n"
+        f"sensors:\n  port: {paths['sensors']['port']}\n  baud: 115200\n  frame: [dist, heading, ir]\n"
+        f"motors: {{port: {paths['motors']['port']}, baud: 115200}}\n"
+        "calibration:\n  dist: {a: 2034, b: 50, c: 4.5}\n  heading: {scale: 45, offset: 0}\n")
+    mission = tmp_path / "mission.yaml"
+    mission.write_text('route:\n- 1\n- 2\n- 3\nbearings: {"1-2": 0, "2-3": 90}\n')
+    log = tmp_path / "run.jsonl"
+    probe = "import importlib.util, sys, serial; sys.exit('yaml found' if importlib.util.find_spec('yaml') else 0)"
+    env = {"PATH": os.environ["PATH"], "PYTHONPATH": str(only)}
+    assert subprocess.run([sys.executable, "-S", "-c", probe], env=env).returncode == 0
+    done = subprocess.run([sys.executable, "-S", "-m", "quadruped_opposite", "--hardware", str(profile),
+                           "--mission", str(mission), "--log", str(log), "--ticks", "60"],
+                          cwd=robot, env=env, capture_output=True, text=True, timeout=120)
+    emu.send_signal(signal.SIGINT)
+    emu.communicate(timeout=30)
+    assert done.returncode == 0, done.stderr
+    decided = [t for t in read_log(log) if "decision" in t]
+    assert len(decided) > 30 and decided[0]["decision"]["mode"] == "Blindness"

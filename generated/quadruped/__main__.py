@@ -19,7 +19,7 @@ from . import Controller
 
 def main(argv=None):
     parser = argparse.ArgumentParser(prog="python -m quadruped", description=__doc__)
-    parser.add_argument("--mission", help="a JSON file: {\"route\": [1, 2], \"bearings\": {\"1-2\": 0}}")
+    parser.add_argument("--mission", help="JSON or YAML: {\"route\": [1, 2], \"bearings\": {\"1-2\": 0}}")
     parser.add_argument("--arbiter", choices=["potential", "subsumption"])
     parser.add_argument("--hardware", help="a hardware profile (JSON, or YAML with PyYAML)")
     parser.add_argument("--log", help="write every tick here as a JSON line")
@@ -28,9 +28,11 @@ def main(argv=None):
     args = parser.parse_args(argv)
     mission = None
     if args.mission:
+        from .drivers import load_document
         try:
-            with open(args.mission, encoding="utf-8") as f:
-                mission = json.load(f)
+            mission = load_document(args.mission)
+            if isinstance(mission, dict) and "mission" in mission:
+                mission = mission["mission"]          # a world file's mission section works too
             ctl = Controller(mission, args.arbiter)
         except (OSError, ValueError) as e:
             print(f"{parser.prog}: error: {args.mission}: {e}", file=sys.stderr)

@@ -24,7 +24,7 @@ from .. import __version__
 from .. import model as m
 from .lower import lower
 
-RUNTIME_FILES = ("drivers.py", "engine.py", "pf.py", "protocol.py")   # copied verbatim into every package
+RUNTIME_FILES = ("drivers.py", "engine.py", "miniyaml.py", "pf.py", "protocol.py")   # copied verbatim into every package
 MANIFEST = "manifest.json"
 
 

@@ -18,18 +18,27 @@ from . import protocol
 STOP = "Stop"
 
 
-def load_profile(path: str) -> dict:
-    """A hardware profile as `pfc` validates it; JSON always, YAML when PyYAML is installed."""
+def load_document(path: str):
+    """A JSON or YAML file: PyYAML when it is installed, else pfc's own YAML subset reader."""
     with open(path, encoding="utf-8") as f:
         text = f.read()
     try:
-        profile = json.loads(text)
+        return json.loads(text)
     except ValueError:
-        try:
-            import yaml
-        except ImportError:
-            raise ValueError(f"{path}: not JSON, and PyYAML is not installed to read YAML") from None
-        profile = yaml.safe_load(text)
+        pass
+    try:
+        import yaml
+    except ImportError:
+        from . import miniyaml
+        return miniyaml.loads(text)
+    return yaml.safe_load(text)
+
+
+def load_profile(path: str) -> dict:
+    """A hardware profile, as `pfc hardware` validates it."""
+    profile = load_document(path)
+    if not isinstance(profile, dict):
+        raise ValueError(f"{path}: a hardware profile is a mapping")
     for key in ("sensors", "motors"):
         if not isinstance(profile.get(key), dict) or "port" not in profile[key]:
             raise ValueError(f"{path}: `{key}` needs a `port` (check the profile with `pfc hardware`)")

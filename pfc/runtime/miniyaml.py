@@ -1,0 +1,112 @@
+"""The YAML subset of hardware profiles and missions, for a robot that has no PyYAML.
+
+Block mappings by indentation, flow mappings `{a: 1, b: [2, 3]}` and flow lists, `- item`
+block lists whose items are scalars or flow collections, plain and quoted scalars, `#`
+comments. Numbers become int or float, `true`,
+`false` and `null` what they say, anything else a string. Where PyYAML is installed the run
+loop uses it instead; the tests check that both read pfc's files the same.
+"""
+
+from __future__ import annotations
+
+import re
+
+_NUMBER = re.compile(r"^[-+]?(\d+(\.\d*)?|\.\d+)([eE][-+]?\d+)?$")
+
+
+class YamlSubsetError(ValueError):
+    pass
+
+
+def _scalar(text: str):
+    text = text.strip()
+    if len(text) >= 2 and text[0] == text[-1] and text[0] in "\"'":
+        return text[1:-1]
+    if _NUMBER.match(text):
+        return float(text) if any(c in text for c in ".eE") else int(text)
+    return {"true": True, "false": False, "null": None, "~": None, "": None}.get(text, text)
+
+
+def _strip_comment(line: str) -> str:
+    quote = None
+    for i, ch in enumerate(line):
+        if quote:
+            quote = None if ch == quote else quote
+        elif ch in "\"'":
+            quote = ch
+        elif ch == "#" and (i == 0 or line[i - 1] in " \t"):
+            return line[:i].rstrip()
+    return line.rstrip()
+
+
+def _flow(text: str, pos: int = 0):
+    """Parse a flow value starting at text[pos]; returns (value, next position)."""
+    while pos < len(text) and text[pos] == " ":
+        pos += 1
+    if pos < len(text) and text[pos] in "[{":
+        closing = "]" if text[pos] == "[" else "}"
+        items, pos = ([] if closing == "]" else {}), pos + 1
+        while True:
+            while pos < len(text) and text[pos] in " ,":
+                pos += 1
+            if pos >= len(text):
+                raise YamlSubsetError(f"unclosed `{text[pos - 1:pos] or '['}` in {text!r}")
+            if text[pos] == closing:
+                return items, pos + 1
+            if closing == "]":
+                value, pos = _flow(text, pos)
+                items.append(value)
+            else:
+                colon = text.index(":", pos)
+                key = _scalar(text[pos:colon])
+                value, pos = _flow(text, colon + 1)
+                items[key] = value
+    end = pos
+    quote = text[pos] if pos < len(text) and text[pos] in "\"'" else None
+    if quote:
+        end = text.index(quote, pos + 1) + 1
+    else:
+        while end < len(text) and text[end] not in ",]}":
+            end += 1
+    return _scalar(text[pos:end]), end
+
+
+def loads(text: str):
+    lines = []
+    for number, raw in enumerate(text.splitlines(), 1):
+        line = _strip_comment(raw)
+        if line.strip():
+            lines.append((len(line) - len(line.lstrip(" ")), line.strip(), number))
+    value, rest = _block(lines, 0, 0)
+    if rest != len(lines):
+        raise YamlSubsetError(f"line {lines[rest][2]}: unexpected indentation")
+    return value
+
+
+def _block(lines, i, indent):
+    if i >= len(lines):
+        return None, i
+    if lines[i][1].startswith("- "):
+        out = []
+        while i < len(lines) and lines[i][0] == indent and lines[i][1].startswith("- "):
+            out.append(_flow(lines[i][1][2:])[0])
+            i += 1
+        return out, i
+    if lines[i][1][0] in "[{":
+        return _flow(lines[i][1])[0], i + 1
+    out = {}
+    while i < len(lines) and lines[i][0] == indent:
+        col, text, number = lines[i]
+        if ":" not in text:
+            raise YamlSubsetError(f"line {number}: expected `key: value`")
+        key, _, rest = text.partition(":")
+        i += 1
+        if rest.strip():
+            out[_scalar(key)] = _flow(rest.strip())[0]
+        elif i < len(lines) and (lines[i][0] > indent or
+                                 (lines[i][0] == indent and lines[i][1].startswith("- "))):
+            # a nested block, or a list at the key's own indentation (as PyYAML writes them)
+            out[_scalar(key)], i = _block(lines, i, lines[i][0])
+        else:
+            out[_scalar(key)] = None
+    return out, i
