@@ -3,7 +3,8 @@
 """The YAML subset of hardware profiles and missions, for a robot that has no PyYAML.
 
 Block mappings by indentation, flow mappings `{a: 1, b: [2, 3]}` and flow lists, `- item`
-block lists, plain and quoted scalars, `#` comments. Numbers become int or float, `true`,
+block lists whose items are scalars or flow collections, plain and quoted scalars, `#`
+comments. Numbers become int or float, `true`,
 `false` and `null` what they say, anything else a string. Where PyYAML is installed the run
 loop uses it instead; the tests check that both read pfc's files the same.
 """
@@ -104,7 +105,9 @@ def _block(lines, i, indent):
         i += 1
         if rest.strip():
             out[_scalar(key)] = _flow(rest.strip())[0]
-        elif i < len(lines) and lines[i][0] > indent:
+        elif i < len(lines) and (lines[i][0] > indent or
+                                 (lines[i][0] == indent and lines[i][1].startswith("- "))):
+            # a nested block, or a list at the key's own indentation (as PyYAML writes them)
             out[_scalar(key)], i = _block(lines, i, lines[i][0])
         else:
             out[_scalar(key)] = None
