@@ -95,7 +95,7 @@ def _diagnose_text(tmp_path, text, exhaustive=False):
     ds = list(loaded.diagnostics)
     if loaded.spec is not None and not ds:
         ds = check_spec(loaded.spec, exhaustive)
-    lines = text.count("\n") + 1
+    lines = text.replace("\r\n", "\n").replace("\r", "\n").count("\n") + 1   # as the parser counts them
     for d in ds:
         if d.span is not None:
             assert 1 <= d.span.line <= lines and d.span.column >= 1
@@ -148,3 +148,35 @@ def test_huge_values_are_rejected_not_looped_over(tmp_path):
     msgs = [d.message for d in _diagnose_text(tmp_path, text)]
     assert "sensor `dist` has 100000000000000000000 elements; 1 .. 64 are allowed" in msgs
     assert "1000000000000 stride levels are too many (at most 101)" in msgs
+
+
+def test_deep_nesting_is_a_diagnostic_not_a_recursion_error(tmp_path):
+    text = MINI.replace("-> Blocked when dist[1] <= near", "-> Blocked when " + "not " * 3000 + "dist[1] <= near")
+    [d] = _diagnose_text(tmp_path, text)
+    assert d.message == "this is nested more than 200 levels deep" and d.span.line == 29
+    text = MINI.replace("-> Blocked when dist[1] <= near", "-> Blocked when " + "(" * 3000 + "dist[1] <= near" + ")" * 3000)
+    assert _diagnose_text(tmp_path, text) == []                # parentheses alone add no depth
+
+
+def test_a_one_megabyte_line_and_crlf_with_a_bom(tmp_path):
+    assert _diagnose_text(tmp_path, MINI.replace("const GO = 6", "const GO = 6  #" + "x" * 1_000_000)) == []
+    assert _diagnose_text(tmp_path, "\ufeff" + MINI.replace("\n", "\r\n")) == []
+    [d] = _diagnose_text(tmp_path, MINI.replace("const GO = 6", "const GO = 6 " + "@" * 1_000_000))
+    assert (d.span.line, d.span.column) == (1, 14) and len(d.render(None)) < 500
+
+
+def test_sentences_generated_from_the_grammar_never_crash(tmp_path_factory):
+    from hypothesis.extra.lark import from_lark
+    from lark import Lark
+
+    # the grammar as pfc ships it, loaded without the cache (which drops what from_lark reads)
+    source = (ROOT / "pfc" / "lang" / "pf.lark").read_text()
+    seen = []
+
+    @settings(max_examples=120, deadline=None)
+    @given(from_lark(Lark(source, parser="lalr"), start="start"))
+    def check(text):
+        seen.append(_diagnose_text(tmp_path_factory.mktemp("gen"), text))
+
+    check()
+    assert len(seen) >= 100

@@ -22,6 +22,7 @@ from ..diagnostics import ERROR, Diagnostic
 TOP_LEVEL = ("import", "const", "robot", "sensor", "group", "module", "mode",
              "arbiter", "subsumption", "table", "mission", "assert")
 MAX_SYNTAX_ERRORS = 20
+MAX_DEPTH = 200            # syntax tree levels; every later stage may recurse this deep
 _DECLARATION_LINE = re.compile(r"^(%s)\b" % "|".join(TOP_LEVEL), re.M)   # unindented: top level
 
 
@@ -57,11 +58,33 @@ def parse_text(text: str, path: str) -> tuple[m.SpecFile | None, list[Diagnostic
             work = _blank(work, resume)
     if diagnostics:
         return None, diagnostics, []
+    deep = _too_deep(tree)
+    if deep is not None:
+        return None, [Diagnostic(ERROR, f"this is nested more than {MAX_DEPTH} levels deep", _node_span(path, deep),
+                                 "split the guard, or name its parts with groups")], []
     try:
         items = _Build(path).transform(tree)
     except VisitError as e:       # a bug in _Build, never the user's input: say so plainly
         raise RuntimeError(f"internal error building the model of {path}: {e.orig_exc!r}") from e
     return m.SpecFile(path=path, items=tuple(items)), [], comments
+
+
+def _too_deep(tree: Tree) -> Tree | None:
+    """The first node deeper than MAX_DEPTH, found without recursion."""
+    stack = [(tree, 0)]
+    while stack:
+        node, depth = stack.pop()
+        if depth > MAX_DEPTH:
+            return node
+        stack.extend((child, depth + 1) for child in node.children if isinstance(child, Tree))
+    return None
+
+
+def _node_span(path: str, node: Tree) -> m.Span | None:
+    meta = node.meta
+    if getattr(meta, "empty", True):
+        return None
+    return m.Span(path, meta.line, meta.column, meta.line, meta.column + 1)
 
 
 def normalise(text: str) -> str:
