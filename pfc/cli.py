@@ -265,7 +265,15 @@ def replay(trace):
         if not (sys.stdout.isatty() and sys.stdin.isatty()):
             _fail_usage("replay needs a terminal")
         from .sim.view import TraceSource, show
-        show(TraceSource(header, f), f"pfc replay {trace}")
+        try:
+            source = TraceSource(header, f)
+        except (KeyError, TypeError, ValueError) as e:
+            click.echo(f"{trace}:1:1: error: the trace header is incomplete ({e})", err=True)
+            sys.exit(EXIT_INVALID)
+        show(source, f"pfc replay {trace}")
+        if source.error:
+            click.echo(f"{trace}: error: {source.error}", err=True)
+            sys.exit(EXIT_INVALID)
 
 
 @main.command()

@@ -113,6 +113,9 @@ def compose(path: str, text: str | None, what: str):
             raise YamlError([Diagnostic(ERROR, f"{path}: not UTF-8 text", None)]) from e
     try:
         root = yaml.compose(text, Loader=yaml.SafeLoader)
+    except RecursionError:
+        raise YamlError([Diagnostic(ERROR, "nested too deeply to read", Span(path, 1, 1, 1, 2),
+                                    f"a {what} file needs only a few levels")]) from None
     except yaml.YAMLError as e:
         mark = getattr(e, "problem_mark", None) or getattr(e, "context_mark", None)
         line, col = (mark.line + 1, mark.column + 1) if mark else (1, 1)

@@ -98,6 +98,7 @@ BAD_WORLDS = [
     ("size: [100, 100\n", 2, 1, "not valid YAML"),
     ("size: [a, 100]\nlandmarks: []\nstart: {at: [50, 50]}\n", 1, 8, "size: expected a number, not `a`"),
     ("landmarks: []\nstart: {at: [50, 50]}\n", 1, 1, "missing key `size`"),
+    ("size: " + "[" * 5000 + "]" * 5000 + "\n", 1, 1, "nested too deeply to read"),
 ]
 
 

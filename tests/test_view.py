@@ -99,3 +99,27 @@ def test_replay_plays_a_trace_back(tmp_path):
         term.keys("q")
     finally:
         term.close()
+
+
+def test_replay_of_a_damaged_trace_says_where(tmp_path):
+    trace = tmp_path / "run.jsonl"
+    done = subprocess.run(pfc_command() + ["sim", "specs/quadruped.pf", "--world", "specs/worlds/narrow_passage.yaml",
+                                           "--headless", "--max-time", "2", "--trace", str(trace)],
+                          cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    lines = trace.read_text().splitlines()
+    trace.write_text("\n".join(lines[:4] + ['{"tick": "oops"'] + lines[4:]) + "\n")
+    term = Terminal("pfc-bad-replay", " ".join(pfc_command()) + f" replay {trace}; echo EXIT=$?; sleep 30")
+    try:
+        term.keys("+")
+        term.keys("+")
+        term.wait_for("finished", timeout=30)
+        term.keys("q")
+        screen = term.wait_for("EXIT=1")
+        assert "line 5: not a trace tick" in screen
+    finally:
+        term.close()
+    bad = tmp_path / "not-a-trace.jsonl"
+    bad.write_text("hello\n")
+    r = subprocess.run(pfc_command() + ["replay", str(bad)], capture_output=True, text=True)
+    assert r.returncode == 1 and f"{bad}:1:1: error: not a pfc trace" in r.stderr

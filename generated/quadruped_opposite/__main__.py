@@ -34,7 +34,7 @@ def main(argv=None):
             if isinstance(mission, dict) and "mission" in mission:
                 mission = mission["mission"]          # a world file's mission section works too
             ctl = Controller(mission, args.arbiter)
-        except (OSError, ValueError) as e:
+        except (OSError, ValueError, RecursionError) as e:
             print(f"{parser.prog}: error: {args.mission}: {e}", file=sys.stderr)
             return 2
     else:
@@ -61,7 +61,7 @@ def run_hardware(ctl, args):
 
     try:
         profile = load_profile(args.hardware)
-    except (OSError, ValueError) as e:
+    except (OSError, ValueError, RecursionError) as e:
         print(f"python -m quadruped_opposite: error: {e}", file=sys.stderr)
         return 2
     log = open(args.log, "a", encoding="utf-8") if args.log else None

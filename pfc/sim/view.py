@@ -72,13 +72,21 @@ class TraceSource:
         self.trail = [tuple(self.world.start)]
         self.frame = None
         self.done = False
+        self.line = 1                  # the header was line 1
+        self.error = None
 
     def step(self) -> Frame | None:
         for line in self.lines:
+            self.line += 1
             if not line.strip():
                 continue
-            t = json.loads(line)
-            self.frame = Frame(t["tick"], t["time_s"], t["x"], t["y"], t["heading"], t["decision"], t["collisions"])
+            try:
+                t = json.loads(line)
+                self.frame = Frame(t["tick"], t["time_s"], t["x"], t["y"], t["heading"], t["decision"],
+                                   t["collisions"])
+            except (ValueError, KeyError, TypeError) as e:
+                self.error = f"line {self.line}: not a trace tick ({e})"
+                break
             self.trail.append((t["x"], t["y"]))
             return self.frame
         self.done = True
