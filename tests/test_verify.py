@@ -102,3 +102,14 @@ def test_the_other_examples_pass_their_properties(name):
     loaded = load(str(ROOT / "specs" / name))
     diagnostics, stats = verify(loaded.spec)
     assert diagnostics == [] and stats.readings > 0
+
+
+def test_many_modules_stop_the_search_with_a_warning_not_a_hang(tmp_path):
+    import sys
+    sys.path.insert(0, str(ROOT / "bench"))
+    from growth import synthetic
+
+    spec, (diagnostics, _) = verified(tmp_path, synthetic(12))
+    [d] = diagnostics
+    assert d.severity == "warning" and d.message.startswith("the exhaustive checks stopped after 300,000")
+    assert "12 modules" in d.message

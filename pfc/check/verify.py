@@ -53,6 +53,13 @@ class Stats:
         self.counterexamples = []
 
 
+MAX_STEPS = 300_000         # abstract successor expansions, or property combinations, at most
+
+
+class _TooBig(Exception):
+    """The exhaustive search would take too long; what was not decided is said in a warning."""
+
+
 class _Verifier:
     def __init__(self, spec: m.Spec):
         self.spec = spec
@@ -192,6 +199,9 @@ class _Verifier:
                 decisions.setdefault((m2, states, done), (mode, pending))
                 on = t.MODES_ON[m2]
                 for choice in itertools.product(*(posts[(k, states[k])] for k in on)):
+                    self.steps += 1
+                    if self.steps > MAX_STEPS:
+                        raise _TooBig("module-state combinations")
                     new = list(states)
                     for k, q in zip(on, choice):
                         new[k] = q
@@ -251,6 +261,8 @@ class _Verifier:
                     continue        # d is vetoed (or never forbidden) in every such situation
                 for combo in itertools.product(*lists):
                     self.stats.combinations += 1
+                    if self.stats.combinations > MAX_STEPS:
+                        raise _TooBig("combinations of module outcomes")
                     post = list(states)
                     for k, (key, _) in zip(on, combo):
                         post[k] = key[0]
@@ -334,11 +346,21 @@ class _Verifier:
                         merged.setdefault((q, v, key[i]), w)
                     self.projected[(i, k, p)] = list(merged.items())
         self.report_guards()
-        decisions = self.reachable()
-        for i, prop in enumerate(props):
-            found = self.decide(i, prop, decisions)
-            if found is not None:
-                self.out.append(found)
+        self.steps = 0
+        try:
+            decisions = self.reachable()
+            for i, prop in enumerate(props):
+                found = self.decide(i, prop, decisions)
+                if found is not None:
+                    self.out.append(found)
+        except _TooBig as e:
+            where = props[0].span if props else self.spec.modules[0].span
+            self.out.append(Diagnostic(
+                WARNING, f"the exhaustive checks stopped after {MAX_STEPS:,} {e}: the reachable situations "
+                         f"of {len(self.spec.modules)} modules are too many, so the spec's properties are "
+                         "not verified", where,
+                "the guard checks of each module above still hold; fewer modules switched on together "
+                "in a mode make the search smaller"))
         return self.out
 
     def report_guards(self):

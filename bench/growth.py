@@ -1,0 +1,111 @@
+#!/usr/bin/env python3
+"""Wall time of `pfc check` and `pfc compile` (interpreter start included) on the paper's spec
+and on synthetic specs of 10 to 1,000 modules, to show how they grow.
+
+    python bench/growth.py
+"""
+
+import os
+import subprocess
+import sys
+import tempfile
+import time
+
+ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
+PFC = [sys.executable, "-m", "pfc.cli"]
+
+HEAD = """robot synthetic {
+    directions { F 0, L 90, B 180, R 270 }
+    potential -10 .. 10
+    stride 1 .. 4 start 2 2
+    period 100 ms
+    stride_diff {
+        rightward .. -1,
+        equal 0,
+        leftward 1 ..
+    }
+    command Go { gait crawl forward, left +1, right +1 }
+    command Back { gait crawl backward }
+    command SpinLeft { gait rotate left 45 }
+    command SpinRight { gait rotate right 45 }
+}
+
+sensor dist: distance[3] cm {
+    at     90  0 -90
+    guards  L  F   R
+    levels { near < 20, mid < 40, far }
+}
+"""
+
+MODULE = """
+module M{i} uses dist {{
+    always {{ each dist <= near: -5 }}
+    state Clear initial {{
+        F {f}, B -10, else 0
+        -> Blocked when dist[1] <= near
+    }}
+    state Blocked {{
+        L 4, R 3, F -5, B -10
+        -> Turning when dist[0] <= near priority 1
+        -> Clear when dist[1] >= far
+    }}
+    state Turning {{
+        L 2, R 5, F -5, B -10
+        -> Clear when dist[1] >= mid
+    }}
+}}
+"""
+
+TAIL = """
+mode Run initial {{
+    on {modules}
+}}
+
+arbiter potential
+
+table {{
+    R SpinRight
+    F Go
+    L SpinLeft
+    shift rightward 1, equal 0, leftward -1
+    fixed B Back
+}}
+
+assert never selects each dist <= near
+"""
+
+
+def synthetic(n: int) -> str:
+    return HEAD + "".join(MODULE.format(i=i, f=1 + i % 9) for i in range(n)) + \
+        TAIL.format(modules=", ".join(f"M{i}" for i in range(n)))
+
+
+def timed(args) -> float:
+    start = time.perf_counter()
+    done = subprocess.run(PFC + args, cwd=ROOT, capture_output=True, text=True)
+    if done.returncode != 0:
+        raise SystemExit(done.stderr)
+    return time.perf_counter() - start
+
+
+def best(args, runs=3) -> float:
+    return min(timed(args) for _ in range(runs))
+
+
+def main():
+    print("spec                 | modules | states | check (s) | compile (s)")
+    paper = os.path.join(ROOT, "specs", "quadruped.pf")
+    with tempfile.TemporaryDirectory() as tmp:
+        print(f"{'quadruped.pf':20} | {3:7} | {9:6} | {best(['check', paper]):9.2f} | "
+              f"{best(['compile', paper, '-o', os.path.join(tmp, 'q')]):11.2f}")
+        for n in (10, 30, 100, 300, 1000):
+            path = os.path.join(tmp, f"s{n}.pf")
+            with open(path, "w") as f:
+                f.write(synthetic(n))
+            runs = 3 if n <= 100 else 1
+            print(f"{'synthetic':20} | {n:7} | {3 * n:6} | {best(['check', path], runs):9.2f} | "
+                  f"{best(['compile', path, '-o', os.path.join(tmp, f'p{n}')], runs):11.2f}")
+
+
+if __name__ == "__main__":
+    main()
