@@ -2,10 +2,18 @@
 """Wall time of `pfc check` and `pfc compile` (interpreter start included) on the paper's spec
 and on synthetic specs of 10 to 1,000 modules, to show how they grow.
 
-    python bench/growth.py
+    python bench/growth.py           # the table
+    python bench/growth.py --json    # one JSON object, for bench/run_all
+    python bench/growth.py --upto 100
+
+The paper's spec is timed 10 times (minimum and median); the synthetic ones best of 3, or once
+from 300 modules up.
 """
 
+import argparse
+import json
 import os
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -93,18 +101,33 @@ def best(args, runs=3) -> float:
 
 
 def main():
-    print("spec                 | modules | states | check (s) | compile (s)")
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--json", action="store_true")
+    ap.add_argument("--upto", type=int, default=1000, help="largest synthetic spec, in modules")
+    args = ap.parse_args()
+    say = (lambda *a: None) if args.json else print
+    figures = {}
     paper = os.path.join(ROOT, "specs", "quadruped.pf")
     with tempfile.TemporaryDirectory() as tmp:
-        print(f"{'quadruped.pf':20} | {3:7} | {9:6} | {best(['check', paper]):9.2f} | "
-              f"{best(['compile', paper, '-o', os.path.join(tmp, 'q')]):11.2f}")
-        for n in (10, 30, 100, 300, 1000):
+        check = sorted(timed(["check", paper]) for _ in range(10))
+        compile_ = sorted(timed(["compile", paper, "-o", os.path.join(tmp, "q")]) for _ in range(10))
+        figures["paper"] = {"check_min": check[0], "check_median": statistics.median(check),
+                            "compile_min": compile_[0], "compile_median": statistics.median(compile_)}
+        say(f"quadruped.pf: check min {check[0]:.3f} s, median {statistics.median(check):.3f} s; "
+            f"compile min {compile_[0]:.3f} s, median {statistics.median(compile_):.3f} s")
+        say("spec                 | modules | states | check (s) | compile (s)")
+        figures["synthetic"] = []
+        for n in (n for n in (10, 30, 100, 300, 1000) if n <= args.upto):
             path = os.path.join(tmp, f"s{n}.pf")
             with open(path, "w") as f:
                 f.write(synthetic(n))
             runs = 3 if n <= 100 else 1
-            print(f"{'synthetic':20} | {n:7} | {3 * n:6} | {best(['check', path], runs):9.2f} | "
-                  f"{best(['compile', path, '-o', os.path.join(tmp, f'p{n}')], runs):11.2f}")
+            row = {"modules": n, "states": 3 * n, "check": best(["check", path], runs),
+                   "compile": best(["compile", path, "-o", os.path.join(tmp, f"p{n}")], runs)}
+            figures["synthetic"].append(row)
+            say(f"{'synthetic':20} | {n:7} | {3 * n:6} | {row['check']:9.2f} | {row['compile']:11.2f}")
+    if args.json:
+        print(json.dumps(figures))
 
 
 if __name__ == "__main__":

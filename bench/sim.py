@@ -3,9 +3,11 @@
 
     python bench/sim.py              # ticks per second, one core, best of 3 per seed
     python bench/sim.py --compare    # and 100 seeds x 2 arbiters with 1 and 2 jobs
+    python bench/sim.py --json       # one JSON object, for bench/run_all
 """
 
 import argparse
+import json
 import os
 import subprocess
 import sys
@@ -22,7 +24,10 @@ from pfc.sim.world import load_world  # noqa: E402
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--compare", action="store_true")
+    ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
+    say = (lambda *a: None) if args.json else print
+    figures = {}
     loaded = load(os.path.join(ROOT, "specs", "quadruped.pf"))
     package = compiled_controller(loaded.spec, loaded.sources)
     world = load_world(os.path.join(ROOT, "specs", "worlds", "paper_corridor.yaml"))
@@ -36,15 +41,19 @@ def main():
             best = elapsed if best is None or elapsed < best else best
         total_ticks += metrics["ticks"]
         total_time += best
-        print(f"seed {seed}: {metrics['ticks']:5d} ticks, {metrics['ticks'] / best:8.0f} ticks/s")
-    print(f"paper_corridor, potential arbiter: {total_ticks / total_time:.0f} ticks/s on one core")
+        say(f"seed {seed}: {metrics['ticks']:5d} ticks, {metrics['ticks'] / best:8.0f} ticks/s")
+    figures["ticks_per_s"] = total_ticks / total_time
+    say(f"paper_corridor, potential arbiter: {total_ticks / total_time:.0f} ticks/s on one core")
     if args.compare:
         for jobs in (1, 2):
             start = time.perf_counter()
             subprocess.run([sys.executable, "-m", "pfc.cli", "compare", "specs/quadruped.pf", "--world",
                             "specs/worlds/paper_corridor.yaml", "--seeds", "100", "--jobs", str(jobs), "--json"],
                            cwd=ROOT, check=True, capture_output=True)
-            print(f"pfc compare, 100 seeds x 2 arbiters, {jobs} job(s): {time.perf_counter() - start:.1f} s")
+            figures[f"compare_{jobs}_jobs_s"] = time.perf_counter() - start
+            say(f"pfc compare, 100 seeds x 2 arbiters, {jobs} job(s): {figures[f'compare_{jobs}_jobs_s']:.1f} s")
+    if args.json:
+        print(json.dumps(figures))
 
 
 if __name__ == "__main__":

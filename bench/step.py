@@ -3,9 +3,15 @@
 reference implementation of the paper's method (tests/reference_quadruped.py), on the same
 recorded reading sequences (the readings a simulated run produced), in the same process.
 
-    python bench/step.py
+    python bench/step.py            # one line per world
+    python bench/step.py --json     # one JSON object, for bench/run_all
+
+pfc has no interpreter of the spec model: the compiled package is the only way it runs a spec
+(the simulator and the exhaustive checks run the compiled code too), so there is no third column.
 """
 
+import argparse
+import json
 import os
 import statistics
 import sys
@@ -48,14 +54,24 @@ def timings(make, runs, repeat=3):
 
 
 def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--json", action="store_true")
+    args = ap.parse_args()
+    figures = {}
     for world in ("paper_corridor", "t_junction"):
         runs = recorded(world)
         n = sum(len(r) for _, r in runs)
         compiled = timings(lambda m: Controller(m), runs)
         reference = timings(lambda m: Reference(m), runs)
-        print(f"{world} ({n} readings x 3): compiled median {compiled[0]:.1f} us, p99 {compiled[1]:.1f} us | "
-              f"hand-written median {reference[0]:.1f} us, p99 {reference[1]:.1f} us | "
-              f"ratio {reference[0] / compiled[0]:.2f}x")
+        figures[world] = {"readings": n, "compiled_median_us": compiled[0], "compiled_p99_us": compiled[1],
+                          "hand_written_median_us": reference[0], "hand_written_p99_us": reference[1],
+                          "ratio": reference[0] / compiled[0]}
+        if not args.json:
+            print(f"{world} ({n} readings x 3): compiled median {compiled[0]:.1f} us, p99 {compiled[1]:.1f} us | "
+                  f"hand-written median {reference[0]:.1f} us, p99 {reference[1]:.1f} us | "
+                  f"ratio {reference[0] / compiled[0]:.2f}x")
+    if args.json:
+        print(json.dumps(figures))
 
 
 if __name__ == "__main__":

@@ -3,10 +3,16 @@
 
     python bench/verify.py            # the paper's spec, best of 5
     python bench/verify.py --sweep    # and with 5 .. 9 distance sensors
+    python bench/verify.py --profile  # and where the time goes (cProfile, top 12 by own time)
+    python bench/verify.py --json     # one JSON object, for bench/run_all
 """
 
 import argparse
+import cProfile
+import io
+import json
 import os
+import pstats
 import re
 import sys
 import tempfile
@@ -53,19 +59,38 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--runs", type=int, default=5)
     ap.add_argument("--sweep", action="store_true")
+    ap.add_argument("--profile", action="store_true")
+    ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
-    seconds, stats = best_of(os.path.join(ROOT, "specs", "quadruped.pf"), args.runs)
-    print(f"quadruped.pf: {seconds:.3f} s  readings {stats.readings:,}  configurations {stats.configurations}  "
-          f"combinations {stats.combinations:,}")
+    say = (lambda *a: None) if args.json else print
+    paper = os.path.join(ROOT, "specs", "quadruped.pf")
+    seconds, stats = best_of(paper, args.runs)
+    figures = {"seconds": seconds, "readings_tried": stats.readings, "readings_represented": stats.represented,
+               "configurations": stats.configurations, "combinations": stats.combinations, "sweep": []}
+    say(f"quadruped.pf: {seconds:.3f} s  (state, reading) pairs {stats.represented:,}, {stats.readings:,} tried  "
+        f"configurations {stats.configurations}  combinations {stats.combinations:,}")
     if args.sweep:
-        print("distance sensors | seconds | readings | combinations")
+        say("distance sensors | seconds | pairs | tried | combinations")
         with tempfile.TemporaryDirectory() as tmp:
-            for n in range(5, 10):
+            for n in range(5, 11):
                 path = os.path.join(tmp, f"q{n}.pf")
                 with open(path, "w", encoding="utf-8") as f:
                     f.write(with_sensors(n))
                 seconds, stats = best_of(path, max(1, args.runs // 2))
-                print(f"{n:16} | {seconds:7.3f} | {stats.readings:>10,} | {stats.combinations:,}")
+                figures["sweep"].append({"sensors": n, "seconds": seconds, "readings_tried": stats.readings,
+                                         "readings_represented": stats.represented,
+                                         "combinations": stats.combinations})
+                say(f"{n:16} | {seconds:7.3f} | {stats.represented:>10,} | {stats.readings:>9,} | "
+                    f"{stats.combinations:,}")
+    if args.profile:
+        spec = load(paper).spec
+        profiler = cProfile.Profile()
+        profiler.runcall(verify, spec)
+        out = io.StringIO()
+        pstats.Stats(profiler, stream=out).sort_stats("tottime").print_stats(12)
+        say(out.getvalue())
+    if args.json:
+        print(json.dumps(figures))
 
 
 if __name__ == "__main__":

@@ -2,7 +2,7 @@
 
 import pytest
 
-from pfc.check.verify import concrete_readings, replay, verify
+from pfc.check.verify import _Verifier, concrete_readings, replay, verify
 from pfc.codegen import load_tables
 from pfc.codegen.lower import lower
 from pfc.lang.loader import load
@@ -10,6 +10,16 @@ from pfc.lang.loader import load
 from conftest import MINI, ROOT, diagnose, write
 
 PAPER = (ROOT / "specs/quadruped.pf").read_text()
+
+
+# the paper's spec and variants of it that break a property or a guard check
+BROKEN = [
+    ("", ""),
+    ("    always { each dist <= near: VETO }\n", ""),
+    ("F 8, FL 2, FR 2, L -5, R -5, BL -10, B -10, BR -10", "F 8, FL 2, FR 2, L -5, R -5, BL -10, B 9, BR -10"),
+    ("-> Short when any ir == short priority 1", "-> Short when any ir == short"),
+    ("dist[0] <= mid and dist[6] <= mid", "dist[0] == mid and dist[6] != far"),
+]
 
 
 def verified(tmp_path, text):
@@ -22,8 +32,11 @@ def test_the_paper_spec_passes_all_its_properties(tmp_path):
     spec, (diagnostics, stats) = verified(tmp_path, PAPER)
     assert diagnostics == []
     assert len(spec.properties) == 2
-    # every (state, reading) pair of every module: Avoid 4 x 4^8, Compass 9, LMnavi 4 x 3^7
-    assert stats.readings == 4 * 4 ** 8 + 9 + 4 * 3 ** 7
+    # every (state, reading) pair of every module: Avoid 4 x 4^8, Compass 9, LMnavi 4 x 3^7 ...
+    assert stats.represented == 4 * 4 ** 8 + 9 + 4 * 3 ** 7
+    # ... stood for by fewer: Avoid's code tells at most 3 of dist's 4 levels apart on each
+    # element but B (only `<= near`, 2), read off the spec; the others' sensors are not reduced
+    assert stats.readings == 4 * 3 ** 7 * 2 + 9 + 4 * 3 ** 7
     assert stats.configurations > 20 and stats.combinations > 0
 
 
@@ -92,9 +105,15 @@ def test_a_state_declared_complete_must_always_leave(tmp_path):
 
 def test_too_many_combinations_is_said_not_hidden(tmp_path):
     text = MINI.replace("distance[3]", "distance[14]").replace("at     90  0 -90", "at " + " 0" * 14) \
-        .replace("guards  L  F   R", "guards" + " F" * 14)
+        .replace("guards  L  F   R", "guards" + " F" * 14) \
+        .replace("each dist <= near: -5", "each dist <= near: -5, each dist >= far: 1")
     [(sev, _, _, msg, _)] = diagnose(tmp_path, text)
-    assert sev == "warning" and msg.startswith("module `Avoid` meets 9,565,938 combinations")     # 3^14 x 2
+    # 3^14 x 2; every element's 3 levels are told apart (<= near, >= far), so all are to try
+    assert sev == "warning" and msg.startswith("module `Avoid` meets 9,565,938 combinations of state and "
+                                               "sensor levels (9,565,938 to try)")
+    # without the second rule, levels mid and far of all but dist[1] are never told apart
+    text = text.replace(", each dist >= far: 1", "")
+    assert diagnose(tmp_path, text) == []
 
 
 @pytest.mark.parametrize("name", ["wheeled.pf", "hexapod.pf"])
@@ -104,12 +123,71 @@ def test_the_other_examples_pass_their_properties(name):
     assert diagnostics == [] and stats.readings > 0
 
 
-def test_many_modules_stop_the_search_with_a_warning_not_a_hang(tmp_path):
+def synthetic(n):
     import sys
     sys.path.insert(0, str(ROOT / "bench"))
     from growth import synthetic
+    return synthetic(n)
 
-    spec, (diagnostics, _) = verified(tmp_path, synthetic(12))
+
+def test_many_modules_are_verified_module_by_module(tmp_path):
+    """3^12 joint configurations are too many for `reachable`; module by module they are 12 x 3."""
+    spec, (diagnostics, stats) = verified(tmp_path, synthetic(12))
+    assert diagnostics == [] and stats.per_module and stats.configurations == 1
+    # without any veto a near obstacle can win: found, and replayed on the compiled controller
+    text = synthetic(12).replace("    always { each dist <= near: -5 }\n", "")
+    spec, (diagnostics, stats) = verified(tmp_path, text)
+    [d] = diagnostics
+    assert d.message == "property fails: never selects each dist <= near" and stats.per_module
+    assert d.notes[-1].startswith("confirmed: the compiled controller")
+    [case] = stats.counterexamples
+    d = check_counterexample_is_real(spec, case, guarded_near=False)
+    assert case["levels"][0][["L", "F", "R", "B"].index(d.direction)] == 0     # near
+
+
+def test_too_many_combinations_even_module_by_module_is_said_not_hidden(tmp_path):
+    # true, but only every combination of the 12 modules' outcomes that selects L shows it
+    text = synthetic(12).replace("assert never selects each dist <= near",
+                                 "assert selects L only when M0 in Clear or M0 in Blocked or M0 in Turning")
+    spec, (diagnostics, stats) = verified(tmp_path, text)
     [d] = diagnostics
     assert d.severity == "warning" and d.message.startswith("the exhaustive checks stopped after 300,000")
-    assert "12 modules" in d.message
+    assert "12 modules" in d.message and stats.per_module
+
+
+@pytest.mark.parametrize("variant", BROKEN)
+def test_module_by_module_proves_what_the_joint_search_proves(tmp_path, variant):
+    """The coarser reachability, forced on the paper's spec and its broken variants."""
+    from pfc.check import verify as v
+
+    old, new = variant
+    spec = load(write(tmp_path, PAPER.replace(old, new, 1))).spec
+    joint = [d.message for d in verify(spec)[0]]
+    coarse = _Verifier(spec)
+    joint_search = coarse.reachable
+
+    def too_big(per_module=False):
+        if not per_module:
+            raise v._TooBig("test")
+        return joint_search(per_module=True)
+
+    coarse.reachable = too_big
+    assert [d.message for d in coarse.run()] == joint and coarse.stats.per_module
+
+
+@pytest.mark.parametrize("variant", BROKEN)
+def test_trying_one_level_per_class_finds_what_trying_every_level_finds(tmp_path, variant):
+    """The reduction of `level_choices` against the whole domain: same outcomes, same verdicts."""
+    old, new = variant
+    assert old in PAPER
+    spec = load(write(tmp_path, PAPER.replace(old, new, 1))).spec
+    reduced, full = _Verifier(spec), _Verifier(spec)
+    full.choices = {}
+    assert any(len(levels) < 4 for levels in reduced.choices[0])
+    by = {}
+    for v in (reduced, full):
+        found = v.run()
+        by[v] = ({kp: set(outs) for kp, outs in v.outcomes.items()}, set(v.overlaps), set(v.incomplete),
+                 [(d.severity, d.message, d.span) for d in found])
+    assert by[reduced] == by[full]
+    assert reduced.stats.readings < full.stats.readings / 5

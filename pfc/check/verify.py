@@ -32,6 +32,7 @@ selection, so they judge what the robot runs.
 from __future__ import annotations
 
 import itertools
+import math
 from dataclasses import dataclass
 
 from .. import model as m
@@ -45,8 +46,10 @@ from ..runtime.pf import combine_all, select
 @dataclass
 class Stats:
     readings: int = 0          # (state, reading) pairs tried per module
+    represented: int = 0       # (state, reading) pairs those stand for (see `level_choices`)
     configurations: int = 0    # abstract configurations reached
     combinations: int = 0      # module-outcome combinations examined for properties
+    per_module: bool = False   # reachability taken module by module (too many configurations)
     counterexamples: list = None   # one dict per failed property, replayable (see `replay`)
 
     def __post_init__(self):
@@ -54,6 +57,7 @@ class Stats:
 
 
 MAX_STEPS = 300_000         # abstract successor expansions, or property combinations, at most
+JOINT_STATES = 20_000       # more combinations of module states than this: search module by module
 
 
 class _TooBig(Exception):
@@ -72,6 +76,57 @@ class _Verifier:
         self.truth_cache: dict = {}
         self.overlaps: dict = {}
         self.incomplete: dict = {}
+        self.choices = self.level_choices()
+
+    def level_choices(self) -> dict[int, list[tuple[int, ...]]]:
+        """Per distance sensor, per element: the levels worth trying, one from each class of
+        levels that no comparison tells apart.
+
+        Guards, vectors and properties read a distance level only by comparing it with a
+        constant (`lower._Lower.test`), so two levels that agree on every comparison made of
+        that element give the same guards, vectors and verdicts. Landmark levels also decide
+        which receiver names the landmark, so all of theirs are tried.
+        """
+        tests = {key: set(ops) for key, ops in self.low.level_tests.items()}
+        for prop in self.spec.properties:
+            if isinstance(prop, m.NeverSelects) and prop.each is not None:
+                k, elements, n, op = self.each_test(prop)
+                for e in elements:
+                    tests.setdefault((k, e), set()).add((op, n))
+        choices = {}
+        for k, s in enumerate(self.low.sensors):
+            if s["kind"] != "distance":
+                continue
+            per = []
+            for e in range(s["count"]):
+                first = {}
+                for level in range(len(s["levels"])):
+                    agrees = tuple(_CMP[op](level, n) for op, n in sorted(tests.get((k, e), ())))
+                    first.setdefault(agrees, level)
+                per.append(tuple(sorted(first.values())))
+            choices[k] = per
+        return choices
+
+    def tried_size(self, k: int) -> int:
+        """(state, reading) pairs `module_outcomes` tries for module k."""
+        size = len(self.spec.modules[k].states)
+        for j in self.uses[k]:
+            s = self.low.sensors[j]
+            if s["kind"] == "compass":
+                size *= len(self.low.directions) + 1
+            elif j in self.choices:
+                for levels in self.choices[j]:
+                    size *= len(levels)
+            else:
+                size *= len(s["levels"]) ** s["count"]
+        return size
+
+    def each_test(self, prop: m.NeverSelects):
+        """(sensor index, elements, level index, operator) of `never selects each ...`."""
+        sensor = self.spec.resolve(prop.each.select)
+        k = [s["name"] for s in self.low.sensors].index(sensor.name)
+        names = [x.name for x in sensor.levels] if sensor.kind == "distance" else list(m.LANDMARK_LEVELS)
+        return k, self.spec.elements(prop.each.select), names.index(prop.each.level), prop.each.op
 
     # ------------------------------------------------------------ the reading domain
     def domain(self, sensors):
@@ -82,7 +137,8 @@ class _Verifier:
             if s["kind"] == "compass":
                 parts.append([(k, p) for p in [None] + list(range(len(self.low.directions)))])
             else:
-                parts.append([(k, lv) for lv in itertools.product(range(len(s["levels"])), repeat=s["count"])])
+                levels = self.choices.get(k) or [range(len(s["levels"]))] * s["count"]
+                parts.append([(k, lv) for lv in itertools.product(*levels)])
         for combo in itertools.product(*parts):
             yield self.assemble(dict(combo))
 
@@ -145,16 +201,28 @@ class _Verifier:
 
     # ------------------------------------------------------------ 2. reachability
     def truths(self, g_index: int | None, states) -> set[bool]:
-        """The values a guard can take with the module states fixed and the readings free."""
+        """The values a guard can take with the module states fixed (None: any of `options`)
+        and the readings free."""
         if g_index is None:
             return {True}
         sensors, modules = self.low.guard_reads[g_index]
-        key = (g_index, tuple(states[k] for k in sorted(modules)))
+        key = (g_index, None if states is None else tuple(states[k] for k in sorted(modules)))
         if key not in self.truth_cache:
             fn = getattr(self.t, f"_g{g_index}")
+            if states is None:
+                order = sorted(modules)
+                every = []
+                for chosen in itertools.product(*(self.options[k] for k in order)):
+                    full = list(self.t.INITIAL_STATES)
+                    for k, q in zip(order, chosen):
+                        full[k] = q
+                    every.append(full)
+            else:
+                every = [states]
             seen = set()
             for lv, _, _ in self.domain(sensors):
-                seen.add(bool(fn(lv, states)))
+                for full in every:
+                    seen.add(bool(fn(lv, full)))
                 if len(seen) == 2:
                     break
             self.truth_cache[key] = seen
@@ -180,11 +248,34 @@ class _Verifier:
         walk(mode, pending, {mode})
         return finals
 
-    def reachable(self):
-        """Decision-time configurations: (mode, module states before the tick, mission done)."""
+    def module_options(self) -> list[tuple[int, ...]]:
+        """Per module, the states its own transitions reach from its initial state."""
+        options = []
+        for k, initial in enumerate(self.t.INITIAL_STATES):
+            seen, frontier = {initial}, [initial]
+            while frontier:
+                for q, _, _ in self.outcomes[(k, frontier.pop())]:
+                    if q not in seen:
+                        seen.add(q)
+                        frontier.append(q)
+            options.append(tuple(sorted(seen)))
+        return options
+
+    def reachable(self, per_module: bool = False):
+        """Decision-time situations: (mode, the states each module may be in, (mode, events
+        pending) before the mode machine ran), for the mission not yet complete.
+
+        Jointly (the default), a configuration is (mode, every module's state, mission done?,
+        events pending), explored from the initial one. Module by module, the fallback when
+        that is too many, each module may be in any state its own transitions reach from its
+        initial state (it keeps its state while off), alongside any state of the others, so
+        only (mode, done?, pending) is explored. That over-approximates the joint search: what
+        it proves holds, at the price of counterexamples that may not arise (each is replayed
+        on the compiled controller and marked so).
+        """
         t = self.t
         posts = {kp: sorted({q for q, _, _ in outs}) for kp, outs in self.outcomes.items()}
-        start = (t.INITIAL_MODE, tuple(t.INITIAL_STATES), False, frozenset())
+        start = (t.INITIAL_MODE, None if per_module else tuple(t.INITIAL_STATES), False, frozenset())
         seen, frontier, decisions = {start}, [start], {}
         advance = t.MISSION[2] if t.MISSION else None
         # The receivers of the mission's landmark sensor see only the leg's landmark, so a goal
@@ -193,31 +284,40 @@ class _Verifier:
         carriers = {(e, payload == t.MISSION[0]) for k in range(len(t.MODULES))
                     for st in t.EMITS[k] for e, payload, _ in st} if t.MISSION else set()
         may_miss = (advance, False) in carriers
+
+        def successors(on, states):
+            """(module states after the tick, events they may emit) for the modules on."""
+            if states is None:
+                yield None, sorted({e for k in on for q in self.options[k] for e, _, _ in t.EMITS[k][q]})
+                return
+            for choice in itertools.product(*(posts[(k, states[k])] for k in on)):
+                self.steps += 1
+                if self.steps > MAX_STEPS:
+                    raise _TooBig("module-state combinations")
+                new = list(states)
+                for k, q in zip(on, choice):
+                    new[k] = q
+                yield tuple(new), sorted({e for k in on for e, _, _ in t.EMITS[k][new[k]]})
+
         while frontier:
             mode, states, done, pending = frontier.pop()
             for m2 in sorted(self.mode_chains(mode, pending, states)):
                 decisions.setdefault((m2, states, done), (mode, pending))
-                on = t.MODES_ON[m2]
-                for choice in itertools.product(*(posts[(k, states[k])] for k in on)):
-                    self.steps += 1
-                    if self.steps > MAX_STEPS:
-                        raise _TooBig("module-state combinations")
-                    new = list(states)
-                    for k, q in zip(on, choice):
-                        new[k] = q
-                    emitted = sorted({e for k in on for e, _, _ in t.EMITS[k][new[k]]})
+                for new, emitted in successors(t.MODES_ON[m2], states):
                     for mask in itertools.product((False, True), repeat=len(emitted)):
                         events = {e for e, keep in zip(emitted, mask) if keep}
                         endings = [(done, set())]
                         if advance in events and not done:
                             endings = [(False, {"leg"}), (True, {"complete"})] + (endings if may_miss else [])
                         for done2, extra in endings:
-                            nxt = (m2, tuple(new), done2, frozenset(events | extra))
+                            nxt = (m2, new, done2, frozenset(events | extra))
                             if nxt not in seen:
                                 seen.add(nxt)
                                 frontier.append(nxt)
         self.stats.configurations = len(seen)
-        return dict(sorted(decisions.items(), key=lambda x: (x[0][0], x[0][1], x[0][2])))
+        return [(mode, tuple(self.options) if per_module else tuple((q,) for q in states), before)
+                for (mode, states, done), before in sorted(decisions.items(), key=lambda x: (x[0][0], x[0][1] or (), x[0][2]))
+                if not done]
 
     # ------------------------------------------------------------ 3. properties
     def property_key(self, prop):
@@ -226,56 +326,64 @@ class _Verifier:
             if prop.each is None:
                 fixed = frozenset(self.low.directions.index(d) for d in prop.directions)
                 return frozenset(), (lambda lv, ctx: fixed)
-            sensor = self.spec.resolve(prop.each.select)
-            k = [s["name"] for s in self.low.sensors].index(sensor.name)
-            elements = self.spec.elements(prop.each.select)
-            names = [x.name for x in sensor.levels] if sensor.kind == "distance" else list(m.LANDMARK_LEVELS)
-            n, test, guarded = names.index(prop.each.level), _CMP[prop.each.op], self.t.GUARDED[k]
+            k, elements, n, op = self.each_test(prop)
+            test, guarded = _CMP[op], self.t.GUARDED[k]
             return frozenset({k}), (lambda lv, ctx: frozenset(guarded[e] for e in elements if test(lv[k][e], n)))
         sensors, _ = self.low.guard_reads[self.low.property_guards[self.spec.properties.index(prop)]]
         order = sorted(sensors)
         return frozenset(sensors), (lambda lv, ctx: tuple(lv[s] for s in order))
 
-    def decide(self, i, prop, decisions):
+    def decide(self, i, prop, situations):
+        """A counterexample to property i in some situation, or None.
+
+        situations: (mode, the states each module may be in before the tick, (mode, events
+        pending) before the mode machine ran), as `reachable` gives.
+        """
         t, size = self.t, len(self.low.directions)
         sensors, rule = self.property_key(prop)
         never = isinstance(prop, m.NeverSelects)
         guard = None if never else getattr(t, f"_g{self.low.property_guards[i]}")
         wanted = None if never else frozenset(self.low.directions.index(d) for d in prop.directions)
-        for (mode, states, done), before in decisions.items():
-            if done:
-                continue            # the mission is over: the controller only says Stop
+        # modules switched off whose state a verdict may read: their states are enumerated too
+        read = set(self.low.guard_reads[self.low.property_guards[i]][1]) if guard is not None else set()
+        if self.arbiter == "subsumption":
+            read |= {k for _, g in self.low.layers if g is not None for k in self.low.guard_reads[g][1]}
+        for mode, options, before in situations:
             on = t.MODES_ON[mode]
-            outcomes = [self.projected[(i, k, states[k])] for k in on]
+            off = [k for k in range(len(options)) if k not in on and k in read and len(options[k]) > 1]
             covered = set().union(*(self.uses[k] for k in on)) if on else set()
             free = sensors - covered   # read by the property, by no module switched on
             for d in range(size):
                 if wanted is not None and d not in wanted:
                     continue
                 lists = []
-                for k, outs in zip(on, outcomes):
+                for k in on:
                     owns = never and bool(sensors & self.uses[k])
-                    lists.append([(key, w) for key, w in outs
+                    lists.append([(key, w, p) for p in options[k] for key, w in self.projected[(i, k, p)]
                                   if key[1][d] >= 0 and (not owns or d in key[2])])
                 if any(not x for x in lists):
                     continue        # d is vetoed (or never forbidden) in every such situation
+                lists += [[(None, {}, p) for p in options[k]] for k in off]
                 for combo in itertools.product(*lists):
                     self.stats.combinations += 1
                     if self.stats.combinations > MAX_STEPS:
                         raise _TooBig("combinations of module outcomes")
-                    post = list(states)
-                    for k, (key, _) in zip(on, combo):
-                        post[k] = key[0]
-                    witness = {s: v for _, w in combo for s, v in w.items()}
-                    f = combine_all([key[1] for key, _ in combo], size)
+                    pre = [states[0] for states in options]
+                    post = list(pre)
+                    for k, (key, _, p) in zip(list(on) + off, combo):
+                        pre[k] = p
+                        post[k] = key[0] if key is not None else p
+                    chosen = combo[:len(on)]
+                    witness = {s: v for _, w, _ in chosen for s, v in w.items()}
+                    f = combine_all([key[1] for key, _, _ in chosen], size)
                     best = select(f, t.FRONT_ORDER) if self.arbiter == "potential" else \
-                        self.subsumption_choice(on, combo, post, witness)
+                        self.subsumption_choice(on, chosen, post, witness)
                     if best != d:
                         continue
                     bad = self.breaks(never, d, guard, rule, witness, free, post)
                     if bad is not None:
-                        return self.counterexample(prop, mode, post, on, combo, f, d, bad,
-                                                   {"mode": before[0], "pending": before[1], "states": states})
+                        return self.counterexample(prop, mode, post, on, chosen, f, d, bad,
+                                                   {"mode": before[0], "pending": before[1], "states": tuple(pre)})
         return None
 
     def breaks(self, never, d, guard, rule, witness, free, post):
@@ -291,7 +399,7 @@ class _Verifier:
 
     def subsumption_choice(self, on, combo, post, witness):
         lv, _, _ = self.assemble(witness)
-        vectors = {k: key[1] for k, (key, _) in zip(on, combo)}
+        vectors = {k: key[1] for k, (key, _, _) in zip(on, combo)}
         for k, guard in self.t.LAYERS:
             if k in vectors and (guard is None or guard(lv, post)):
                 return select(vectors[k], self.t.FRONT_ORDER)
@@ -306,7 +414,7 @@ class _Verifier:
         notes = [f"mode {t.MODES[mode]}; " + ", ".join(
             f"{t.MODULES[k]} in {t.STATE_NAMES[k][post[k]]}" for k in range(len(t.MODULES)))]
         notes.append("levels: " + self.show_levels(reading))
-        for k, (key, _) in zip(on, combo):
+        for k, (key, _, _) in zip(on, combo):
             notes.append(f"vector {t.MODULES[k]}: " + _show(low.directions, key[1]))
         notes.append("F: " + _show(low.directions, f))
         notes.append(f"selects {low.directions[d]}")
@@ -335,6 +443,7 @@ class _Verifier:
         props = list(self.spec.properties)
         keys = [self.property_key(p) for p in props]
         self.outcomes, self.projected = {}, {}
+        self.stats.represented = sum(domain_size(self.spec, mod) for mod in self.spec.modules)
         for k, low in enumerate(self.low.modules):
             # a module's outcomes carry the property keys only of the sensors it reads itself
             fns = [rule if sensors & self.uses[k] else None for sensors, rule in keys]
@@ -347,10 +456,17 @@ class _Verifier:
                     self.projected[(i, k, p)] = list(merged.items())
         self.report_guards()
         self.steps = 0
+        self.options = self.module_options()
         try:
-            decisions = self.reachable()
+            try:
+                if math.prod(map(len, self.options)) > JOINT_STATES:
+                    raise _TooBig("joint states")
+                situations = self.reachable()
+            except _TooBig:
+                self.stats.per_module = True
+                situations = self.reachable(per_module=True)
             for i, prop in enumerate(props):
-                found = self.decide(i, prop, decisions)
+                found = self.decide(i, prop, situations)
                 if found is not None:
                     self.out.append(found)
         except _TooBig as e:
@@ -442,10 +558,11 @@ def replay(tables, low, case, arbiter):
     return controller.step(concrete_readings(low, case["levels"]))
 
 
-MAX_READINGS = 2_000_000     # per module: beyond this the exhaustive checks would take minutes
+MAX_READINGS = 2_000_000     # per module, tried: beyond this the exhaustive checks would take minutes
 
 
 def domain_size(spec: m.Spec, module: m.Module) -> int:
+    """(state, reading) pairs of a module over every level of its sensors."""
     size = 1
     for name in module.uses:
         s = spec.sensor(name)
@@ -459,13 +576,13 @@ def domain_size(spec: m.Spec, module: m.Module) -> int:
 
 def verify(spec: m.Spec, arbiter: str | None = None) -> tuple[list[Diagnostic], Stats]:
     """Exhaustive guard checks and the spec's properties; see the module docstring."""
-    for mod in spec.modules:
-        n = domain_size(spec, mod)
-        if n > MAX_READINGS:
-            return [Diagnostic(WARNING, f"module `{mod.name}` meets {n:,} combinations of state and "
-                                        f"sensor levels: too many to check exhaustively, so its guards "
-                                        f"and the spec's properties are not verified", mod.span,
-                               "fewer elements or levels per sensor bring it under "
-                               f"{MAX_READINGS:,}")], Stats()
     v = _Verifier(spec)
+    for k, mod in enumerate(spec.modules):
+        n = v.tried_size(k)
+        if n > MAX_READINGS:
+            return [Diagnostic(WARNING, f"module `{mod.name}` meets {domain_size(spec, mod):,} combinations of "
+                                        f"state and sensor levels ({n:,} to try): too many to check "
+                                        "exhaustively, so its guards and the spec's properties are not verified",
+                               mod.span, "fewer elements or levels per sensor, or guards that compare "
+                               f"fewer levels, bring it under {MAX_READINGS:,}")], Stats()
     return v.run(arbiter), v.stats

@@ -53,6 +53,9 @@ class Lowered:
     guards: list[str] = field(default_factory=list)   # Python expressions, by guard number
     guard_reads: list[tuple[frozenset, frozenset]] = field(default_factory=list)  # (sensors, modules)
     property_guards: list[int | None] = field(default_factory=list)  # per spec property
+    # every (op, level) each sensor element is compared with, over all generated code: the
+    # exhaustive checks need try only one level of those no comparison tells apart
+    level_tests: dict[tuple[int, int], set] = field(default_factory=dict)
 
 
 def priority_order(spec: m.Spec, transitions) -> list[int]:
@@ -86,6 +89,7 @@ class _Lower:
         self.dirs = spec.direction_names
         self.guards: list[str] = []
         self.guard_reads: list[tuple[frozenset, frozenset]] = []
+        self.level_tests: dict[tuple[int, int], set] = {}
 
     # ------------------------------------------------------------ guards → Python
     def level_index(self, sensor: m.Sensor, level: str) -> int:
@@ -93,11 +97,16 @@ class _Lower:
             return m.LANDMARK_LEVELS.index(level)
         return [lv.name for lv in sensor.levels].index(level)
 
+    def test(self, k: int, e: int, op: str, n: int) -> str:
+        """The one way generated code reads a level: element e of sensor k compared with n."""
+        self.level_tests.setdefault((k, e), set()).add((op, n))
+        return f"lv[{k}][{e}] {op} {n}"
+
     def element_tests(self, sel: m.Select, op: str, level: str) -> list[str]:
         sensor = self.spec.resolve(sel)
         k = self.sensor_index[sensor.name]
         n = self.level_index(sensor, level)
-        return [f"lv[{k}][{e}] {op} {n}" for e in self.spec.elements(sel)]
+        return [self.test(k, e, op, n) for e in self.spec.elements(sel)]
 
     def expr(self, g: m.Guard) -> str:
         if isinstance(g, m.And):
@@ -201,7 +210,7 @@ class _Lower:
         by_dir: dict[int, list[str]] = {}
         for el in self.spec.elements(e.select):
             d = self.dirs.index(sensor.guards[el])
-            by_dir.setdefault(d, []).append(f"lv[{k}][{el}] {e.op} {n}")
+            by_dir.setdefault(d, []).append(self.test(k, el, e.op, n))
         return [(d, " or ".join(tests), self.v(e.value)) for d, tests in sorted(by_dir.items())]
 
     # ------------------------------------------------------------ the whole spec
@@ -317,7 +326,7 @@ class _Lower:
             layers=layers, commands=commands, effects=effects, gaits=gaits, class_names=class_names,
             class_of_diff=tuple(class_of), decide=tuple(decide), stop_command=commands.index("Stop"),
             mission=mission, guards=self.guards, guard_reads=self.guard_reads,
-            property_guards=property_guards)
+            property_guards=property_guards, level_tests=self.level_tests)
 
 
 def lower(spec: m.Spec) -> Lowered:
