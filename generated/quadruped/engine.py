@@ -160,7 +160,7 @@ class Engine:
 
         # 2. event modes: transitions chain while one fires, each event consumed once
         # (goal then leg in one tick passes through Arrival), never entering a mode twice
-        pending, visited = set(self.pending), {self.mode}
+        pending, visited = self.pending, None
         while True:
             for j, (target, event, guard, ticks) in enumerate(t.MODE_TRANSITIONS[self.mode]):
                 ok = (event is None or event in pending) and (guard is None or guard(lv, states))
@@ -168,7 +168,9 @@ class Engine:
                     self.mode_counters[j] = self.mode_counters[j] + 1 if ok else 0
                     ok = self.mode_counters[j] >= ticks
                 if ok:
-                    pending.discard(event)
+                    if visited is None:         # sets only once a transition fires: rare
+                        visited = {self.mode}
+                    pending = pending - {event}
                     self.mode = target
                     self.mode_counters = [0] * len(t.MODE_TRANSITIONS[target])
                     break
@@ -205,13 +207,13 @@ class Engine:
         # 4. arbitration
         decider = None
         if self.arbiter == "potential":
-            size = len(t.DIRECTIONS)
-            f = [0] * size
-            for _, v in vectors:
-                for i in range(size):        # combine() of eq. 1, inlined: the hot path
-                    x, y = f[i], v[i]
-                    f[i] = x + y if x * y >= 0 else (x if x < y else y)
-            potentials = tuple(f)
+            if vectors:
+                f = vectors[0][1]
+                for _, v in vectors[1:]:     # combine() of eq. 1, inlined: the hot path
+                    f = tuple([x + y if x * y >= 0 else (x if x < y else y) for x, y in zip(f, v)])
+                potentials = f
+            else:
+                potentials = (0,) * len(t.DIRECTIONS)
             best = select(potentials, t.FRONT_ORDER)
         else:
             potentials, best = (-1,) * len(t.DIRECTIONS), None
@@ -257,11 +259,16 @@ class Engine:
 def _classify(name, values, count, thresholds):
     if not isinstance(values, (list, tuple)) or len(values) != count:
         raise ValueError(f"`{name}` must be a list of {count} distances")
+    levels = []
     for v in values:
-        if v.__class__ not in (int, float) or v != v:     # bool is not a distance, nor NaN
+        if v.__class__ not in _NUMBERS or v != v:     # bool is not a distance, nor NaN
             raise ValueError(f"`{name}` has a reading that is not a distance: {v!r}")
-    # the level is the first j with v < threshold[j]: how many thresholds v has reached
-    return tuple([bisect_right(thresholds, v) for v in values])
+        # the level is the first j with v < threshold[j]: how many thresholds v has reached
+        levels.append(bisect_right(thresholds, v))
+    return tuple(levels)
+
+
+_NUMBERS = frozenset((int, float))
 
 
 def _receivers(name, values, count, target):

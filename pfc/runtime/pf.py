@@ -30,11 +30,12 @@ def front_order(angles) -> tuple[int, ...]:
 
 def select(potentials, order) -> int | None:
     """The index of the largest F(i), ties to the one nearest the front; None if all are negative."""
-    best = None
+    top = max(potentials, default=-1)
+    if top < 0:
+        return None
     for i in order:
-        if potentials[i] >= 0 and (best is None or potentials[i] > potentials[best]):
-            best = i
-    return best
+        if potentials[i] == top:
+            return i
 
 
 def table_row(row: int, shift: int, rows: int) -> int:
