@@ -76,14 +76,13 @@ def check(specs, strict):
               help="Change nothing; exit 1 if a file is not in canonical form.")
 def fmt(files, check_only):
     """Rewrite FILES in canonical form (comments kept)."""
-    from .diagnostics import render_all
-    from .lang.loader import read_source
+    from .diagnostics import read_text, render_all
     from .lang.parser import normalise, parse_text
     from .lang.printer import print_spec
 
     status = 0
     for path in files:
-        text, problem = read_source(path)
+        text, problem = read_text(path, "spec")
         if problem is not None:
             if problem.span is None:
                 _fail_usage(problem.message)
@@ -247,33 +246,22 @@ def sim(spec, world_path, headless, as_json, trace, arbiter, seed, max_time):
 @click.argument("trace", type=click.Path(dir_okay=False))
 def replay(trace):
     """Play a `pfc sim --trace` file back in the live view."""
-    import json
+    from .diagnostics import render_all
+    from .sim.trace import TraceError, read_trace
 
     try:
-        f = open(trace, encoding="utf-8")
-    except OSError as e:
-        _fail_usage(f"{trace}: cannot read: {e.strerror}")
-    with f:
-        try:
-            header = json.loads(f.readline())
-            if not isinstance(header, dict) or header.get("pfc_trace") != 1:
-                raise ValueError("no pfc trace header")
-        except ValueError:
-            click.echo(f"{trace}:1:1: error: not a pfc trace (its first line must be the header "
-                       "`pfc sim --trace` writes)", err=True)
-            sys.exit(EXIT_INVALID)
-        if not (sys.stdout.isatty() and sys.stdin.isatty()):
-            _fail_usage("replay needs a terminal")
-        from .sim.view import TraceSource, show
-        try:
-            source = TraceSource(header, f)
-        except (KeyError, TypeError, ValueError) as e:
-            click.echo(f"{trace}:1:1: error: the trace header is incomplete ({e})", err=True)
-            sys.exit(EXIT_INVALID)
-        show(source, f"pfc replay {trace}")
-        if source.error:
-            click.echo(f"{trace}: error: {source.error}", err=True)
-            sys.exit(EXIT_INVALID)
+        header, frames = read_trace(trace)
+    except TraceError as e:
+        if e.diagnostic.span is None:
+            _fail_usage(e.diagnostic.message)
+        with open(trace, encoding="utf-8", errors="replace") as f:
+            source = f.read()
+        click.echo(render_all([e.diagnostic], {trace: source}), err=True)
+        sys.exit(EXIT_INVALID)
+    if not (sys.stdout.isatty() and sys.stdin.isatty()):
+        _fail_usage("replay needs a terminal")
+    from .sim.view import TraceSource, show
+    show(TraceSource(header, frames), f"pfc replay {trace}")
 
 
 @main.command()

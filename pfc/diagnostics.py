@@ -78,3 +78,25 @@ def _one_edit(a: str, b: str) -> bool:
 def render_all(diagnostics: Iterable[Diagnostic], sources: dict[str, str]) -> str:
     ordered = sorted(diagnostics, key=Diagnostic.sort_key)
     return "\n".join(d.render(sources.get(d.span.path) if d.span else None) for d in ordered)
+
+
+def read_text(path: str, what: str) -> tuple[str | None, Diagnostic | None]:
+    """A UTF-8 file's text, or a diagnostic saying why it cannot be read: a bad byte's
+    position, no position when the file cannot be opened at all."""
+    try:
+        with open(path, "rb") as f:
+            data = f.read()
+    except FileNotFoundError:
+        return None, Diagnostic(ERROR, f"{path}: no such file", None)
+    except IsADirectoryError:
+        return None, Diagnostic(ERROR, f"{path}: is a directory, not a {what} file", None)
+    except OSError as e:
+        return None, Diagnostic(ERROR, f"{path}: cannot read: {e.strerror}", None)
+    try:
+        return data.decode("utf-8"), None
+    except UnicodeDecodeError as e:
+        before = data[:e.start].decode("utf-8", "replace")
+        line = before.count("\n") + 1
+        col = len(before) - (before.rfind("\n") + 1) + 1
+        return None, Diagnostic(ERROR, f"the file is not UTF-8 text (byte 0x{data[e.start]:02x})",
+                                Span(path, line, col, line, col + 1), f"save the {what} as UTF-8")

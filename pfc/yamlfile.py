@@ -10,7 +10,7 @@ import math
 
 import yaml
 
-from .diagnostics import ERROR, Diagnostic, did_you_mean
+from .diagnostics import ERROR, Diagnostic, did_you_mean, read_text
 from .model import Span
 
 
@@ -104,13 +104,9 @@ class Reader:
 def compose(path: str, text: str | None, what: str):
     """The root node of a YAML file; raises YamlError for an unreadable, broken or empty file."""
     if text is None:
-        try:
-            with open(path, encoding="utf-8") as f:
-                text = f.read()
-        except OSError as e:
-            raise YamlError([Diagnostic(ERROR, f"{path}: cannot read: {e.strerror}", None)]) from e
-        except UnicodeDecodeError as e:
-            raise YamlError([Diagnostic(ERROR, f"{path}: not UTF-8 text", None)]) from e
+        text, problem = read_text(path, what)
+        if problem is not None:
+            raise YamlError([problem])
     try:
         root = yaml.compose(text, Loader=yaml.SafeLoader)
     except RecursionError:

@@ -101,24 +101,32 @@ def test_replay_plays_a_trace_back(tmp_path):
         term.close()
 
 
-def test_replay_of_a_damaged_trace_says_where(tmp_path):
+def test_replay_of_a_damaged_trace_says_where_before_drawing(tmp_path):
     trace = tmp_path / "run.jsonl"
     done = subprocess.run(pfc_command() + ["sim", "specs/quadruped.pf", "--world", "specs/worlds/narrow_passage.yaml",
                                            "--headless", "--max-time", "2", "--trace", str(trace)],
                           cwd=ROOT, capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
     lines = trace.read_text().splitlines()
-    trace.write_text("\n".join(lines[:4] + ['{"tick": "oops"'] + lines[4:]) + "\n")
-    term = Terminal("pfc-bad-replay", " ".join(pfc_command()) + f" replay {trace}; echo EXIT=$?; sleep 30")
-    try:
-        term.keys("+")
-        term.keys("+")
-        term.wait_for("finished", timeout=30)
-        term.keys("q")
-        screen = term.wait_for("EXIT=1")
-        assert "line 5: not a trace tick" in screen
-    finally:
-        term.close()
+    tick = json.loads(lines[3])
+    header = json.loads(lines[0])
+    cases = [
+        (lines[:4] + ['{"tick": "oops"'] + lines[4:], 5, "not a pfc trace: a tick that is not JSON"),
+        (lines[:2] + [json.dumps({**tick, "x": float("nan")})] + lines[2:], 3,
+         "this tick: `x` must be a finite number, not NaN"),
+        (lines[:2] + [json.dumps({**tick, "decision": {**tick["decision"], "strides": [1]}})], 3,
+         "this tick: `decision.strides` must be a list of 2, not [1]"),
+        (lines[:2] + [json.dumps({**tick, "decision": {k: v for k, v in tick["decision"].items() if k != "mode"}})],
+         3, "this tick: `decision` has no `mode`"),
+        ([json.dumps({**header, "world": {**header["world"], "size": [200, -5]}})] + lines[1:], 1,
+         "the trace header: `world.size[1]` must be positive, not -5"),
+        (lines[:3] + ["[1, 2]"], 4, "this tick: the line must be a JSON object, not [1, 2]"),
+    ]
+    for body, line, message in cases:
+        trace.write_text("\n".join(body) + "\n")
+        r = subprocess.run(pfc_command() + ["replay", str(trace)], capture_output=True, text=True, timeout=60)
+        assert r.returncode == 1 and f"{trace}:{line}:" in r.stderr and message in r.stderr, (message, r.stderr)
+        assert "Traceback" not in r.stderr and "^" in r.stderr
     bad = tmp_path / "not-a-trace.jsonl"
     bad.write_text("hello\n")
     r = subprocess.run(pfc_command() + ["replay", str(bad)], capture_output=True, text=True)

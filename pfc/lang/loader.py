@@ -11,7 +11,7 @@ import os
 from dataclasses import dataclass, field
 
 from .. import model as m
-from ..diagnostics import ERROR, Diagnostic
+from ..diagnostics import ERROR, Diagnostic, read_text
 from .parser import normalise, parse_text
 
 
@@ -21,28 +21,6 @@ class Loaded:
     diagnostics: list[Diagnostic]
     sources: dict[str, str] = field(default_factory=dict)
     comments: dict[str, list] = field(default_factory=dict)
-
-
-def read_source(path: str) -> tuple[str | None, Diagnostic | None]:
-    """The file's text, or a diagnostic saying why it cannot be read."""
-    try:
-        with open(path, "rb") as f:
-            data = f.read()
-    except FileNotFoundError:
-        return None, Diagnostic(ERROR, f"{path}: no such file", None)
-    except IsADirectoryError:
-        return None, Diagnostic(ERROR, f"{path}: is a directory, not a spec file", None)
-    except OSError as e:
-        return None, Diagnostic(ERROR, f"{path}: cannot read: {e.strerror}", None)
-    try:
-        return data.decode("utf-8"), None
-    except UnicodeDecodeError as e:
-        before = data[:e.start].decode("utf-8", "replace")
-        line = before.count("\n") + 1
-        col = len(before) - (before.rfind("\n") + 1) + 1
-        return None, Diagnostic(ERROR, f"the file is not UTF-8 text (byte 0x{data[e.start]:02x})",
-                                m.Span(path, line, col, line, col + 1),
-                                "save the spec as UTF-8")
 
 
 def load(path: str) -> Loaded:
@@ -64,7 +42,7 @@ def _load_file(path: str, loaded: Loaded, files: list[m.SpecFile], stack: list[s
         return
     if any(os.path.normpath(f.path) == key for f in files):
         return                                    # imported twice: once is enough
-    text, problem = read_source(path)
+    text, problem = read_text(path, "spec")
     if problem is not None:
         if at is not None:                        # say where it was imported from
             problem = Diagnostic(ERROR, f"cannot import {path}: {problem.message.split(': ', 1)[-1]}", at)

@@ -10,7 +10,6 @@ is too small instead of drawing garbage.
 from __future__ import annotations
 
 import curses
-import json
 import math
 import time
 from dataclasses import dataclass
@@ -62,33 +61,22 @@ class SimSource:
 
 
 class TraceSource:
-    """Frames read back from a `--trace` file."""
+    """Frames read back from a `--trace` file (`pfc.sim.trace.read_trace` checked them all)."""
 
-    def __init__(self, header: dict, lines):
+    def __init__(self, header: dict, frames: list[Frame]):
         from .world import world_from_dict
         self.world = world_from_dict(header["world"])
         self.period = header.get("period_s", 0.2)
-        self.lines = iter(lines)
+        self.frames = iter(frames)
         self.trail = [tuple(self.world.start)]
         self.frame = None
         self.done = False
-        self.line = 1                  # the header was line 1
-        self.error = None
 
     def step(self) -> Frame | None:
-        for line in self.lines:
-            self.line += 1
-            if not line.strip():
-                continue
-            try:
-                t = json.loads(line)
-                self.frame = Frame(t["tick"], t["time_s"], t["x"], t["y"], t["heading"], t["decision"],
-                                   t["collisions"])
-            except (ValueError, KeyError, TypeError) as e:
-                self.error = f"line {self.line}: not a trace tick ({e})"
-                break
-            self.trail.append((t["x"], t["y"]))
-            return self.frame
+        for frame in self.frames:
+            self.frame = frame
+            self.trail.append((frame.x, frame.y))
+            return frame
         self.done = True
         return None
 
