@@ -175,36 +175,46 @@ def graph(spec, only, fmt, output):
         click.echo(f"wrote {output}")
 
 
-def _load_world(path: str):
-    from .diagnostics import render_all
-    from .sim.world import WorldError, load_world
+def _load_world(path: str, mission: str | None = None):
+    """The world, its mission replaced by the mission file's if one is given; exit 1 on errors."""
+    from .sim.world import WorldError, load_mission, load_world
 
+    current = path
     try:
-        return load_world(path)
+        world = load_world(path)
+        if mission is not None:
+            current = mission
+            world = load_mission(mission, world)
+        return world
     except WorldError as e:
-        unreadable = [d for d in e.diagnostics if d.span is None]
-        if unreadable:
-            _fail_usage(unreadable[0].message)
-        try:
-            with open(path, encoding="utf-8") as f:
-                source = f.read()
-        except OSError:
-            source = None
-        click.echo(render_all(e.diagnostics, {path: source} if source is not None else {}), err=True)
-        click.echo(f"{path}: {len(e.diagnostics)} error(s)", err=True)
-        sys.exit(EXIT_INVALID)
+        _fail_yaml(current, e.diagnostics)
+
+
+def _fail_yaml(path: str, diagnostics) -> None:
+    """Print a YAML file's diagnostics with its lines and exit 1 (2 if it cannot be read)."""
+    from .diagnostics import render_all
+
+    unreadable = [d for d in diagnostics if d.span is None]
+    if unreadable:
+        _fail_usage(unreadable[0].message)
+    with open(path, encoding="utf-8", errors="replace") as f:
+        source = f.read()
+    click.echo(render_all(diagnostics, {path: source}), err=True)
+    click.echo(f"{path}: {len(diagnostics)} error(s)", err=True)
+    sys.exit(EXIT_INVALID)
 
 
 @main.command()
 @click.argument("spec", type=click.Path(dir_okay=False))
 @click.option("--world", "world_path", required=True, type=click.Path(dir_okay=False), help="A world file (YAML).")
+@click.option("--mission", type=click.Path(dir_okay=False), help="A mission file (YAML) instead of the world's.")
 @click.option("--headless", is_flag=True, help="No view: run as fast as possible.")
 @click.option("--json", "as_json", is_flag=True, help="Print the run's metrics as JSON.")
 @click.option("--trace", type=click.Path(dir_okay=False), help="Write every tick as a JSON line here.")
 @click.option("--arbiter", type=click.Choice(["potential", "subsumption"]), help="Default: the spec's.")
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of all the simulated noise.")
 @click.option("--max-time", type=float, default=300.0, show_default=True, help="Simulated seconds at most.")
-def sim(spec, world_path, headless, as_json, trace, arbiter, seed, max_time):
+def sim(spec, world_path, mission, headless, as_json, trace, arbiter, seed, max_time):
     """Simulate SPEC's compiled controller driving the robot through a world."""
     import json
 
@@ -213,7 +223,7 @@ def sim(spec, world_path, headless, as_json, trace, arbiter, seed, max_time):
     loaded, _, ok = _load_checked(spec)
     if not ok:
         sys.exit(EXIT_INVALID)
-    world = _load_world(world_path)
+    world = _load_world(world_path, mission)
     if not headless and not (sys.stdout.isatty() and sys.stdin.isatty()):
         _fail_usage("the live view needs a terminal: add --headless to run without it")
     package = compiled_controller(loaded.spec, loaded.sources)
@@ -267,12 +277,13 @@ def replay(trace):
 @main.command()
 @click.argument("spec", type=click.Path(dir_okay=False))
 @click.option("--world", "world_path", required=True, type=click.Path(dir_okay=False), help="A world file (YAML).")
+@click.option("--mission", type=click.Path(dir_okay=False), help="A mission file (YAML) instead of the world's.")
 @click.option("--seeds", type=click.IntRange(1, 100_000), default=20, show_default=True, help="Runs per arbiter.")
 @click.option("--jobs", type=click.IntRange(1, 256), default=1, show_default=True, help="Parallel processes.")
 @click.option("--max-time", type=float, default=300.0, show_default=True, help="Simulated seconds per run.")
 @click.option("--json", "as_json", is_flag=True, help="Print the summary (and every run) as JSON.")
 @click.option("--plot", type=click.Path(dir_okay=False), help="Draw both arbiters' tracks to this PNG.")
-def compare(spec, world_path, seeds, jobs, max_time, as_json, plot):
+def compare(spec, world_path, mission, seeds, jobs, max_time, as_json, plot):
     """Run both arbiters over many seeds on one world and compare them."""
     import json
 
@@ -284,7 +295,7 @@ def compare(spec, world_path, seeds, jobs, max_time, as_json, plot):
         sys.exit(EXIT_INVALID)
     if loaded.spec.subsumption is None:
         _fail_usage(f"{spec} declares no `subsumption` list to compare with")
-    world = _load_world(world_path)
+    world = _load_world(world_path, mission)
     package = compiled_controller(loaded.spec, loaded.sources)
     if as_json:
         results = batch.compare(package, world_path, seeds, jobs, max_time)
@@ -322,19 +333,12 @@ def compare(spec, world_path, seeds, jobs, max_time, as_json, plot):
 
 
 def _load_profile(path: str, spec=None) -> dict:
-    from .diagnostics import render_all
     from .hardware import YamlError, load_profile
 
     try:
         return load_profile(path, spec)
     except YamlError as e:
-        if any(d.span is None for d in e.diagnostics):
-            _fail_usage(e.diagnostics[0].message)
-        with open(path, encoding="utf-8") as f:
-            source = f.read()
-        click.echo(render_all(e.diagnostics, {path: source}), err=True)
-        click.echo(f"{path}: {len(e.diagnostics)} error(s)", err=True)
-        sys.exit(EXIT_INVALID)
+        _fail_yaml(path, e.diagnostics)
 
 
 @main.command()

@@ -166,3 +166,35 @@ def test_clearance_agrees_with_sampling_the_footprint_outline():
         assert (got == 0.0) == touching
         if not touching:
             assert abs(got - min(point_segment(px, py, *seg) for px, py in outline)) < 0.5
+
+
+def test_a_mission_file_replaces_the_worlds_mission(tmp_path):
+    base = ["sim", "specs/quadruped.pf", "--world", "specs/worlds/t_junction.yaml", "--headless", "--json",
+            "--max-time", "60"]
+    plain = run_pfc(*base)
+    assert plain.returncode == 0, plain.stderr
+    # a world file's mission section works as a mission file: the same run
+    same = run_pfc(*base, "--mission", "specs/worlds/t_junction.yaml")
+    assert same.returncode == 0 and same.stdout == plain.stdout
+    world = load_world(str(ROOT / "specs/worlds/t_junction.yaml"))
+    first, *_, last = world.mission["route"]
+    direct = write(tmp_path, f"route: [{first}, {last}]\n", "direct.yaml")
+    other = run_pfc(*base, "--mission", str(direct))
+    assert other.returncode == 0 and json.loads(other.stdout).keys() == json.loads(plain.stdout).keys()
+    assert other.stdout != plain.stdout       # one leg straight to the last landmark: another run
+
+
+@pytest.mark.parametrize("text, line, col, message", [
+    ("route: [1, 99]\n", 1, 12, "route[1]: no landmark has ID 99"),
+    ("route: []\n", 1, 8, "route: "),
+    ("mission:\n  route: [1, 2]\n  bearing: {\"1-2\": 0}\n", 3, 3, "mission: unknown key `bearing`"),
+    ("route: [1, 2]\nbearings: {\"2-1\": 0}\n", 2, 12, "bearings: `2-1` is not a leg of the route"),
+    ("route: [1, 2]\nbearings: {\"1-2\": .nan}\n", 2, 19, "bearings.1-2: "),
+    ("- 1\n- 2\n", 1, 1, "expected a mapping"),
+])
+def test_bad_mission_files_get_positioned_errors(tmp_path, text, line, col, message):
+    path = write(tmp_path, text, "mission.yaml")
+    r = run_pfc("sim", "specs/quadruped.pf", "--world", "specs/worlds/paper_corridor.yaml", "--headless",
+                "--mission", str(path))
+    assert r.returncode == 1 and "Traceback" not in r.stderr
+    assert f"{path}:{line}:{col}: error: " in r.stderr and message in r.stderr, r.stderr

@@ -7,7 +7,7 @@ file are reported in one run.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import yaml
 
@@ -130,34 +130,7 @@ def load_world(path: str, text: str | None = None) -> World:
             start = r.point(keys["at"], "start.at")
             heading = r.number(keys["heading"], "start.heading") if "heading" in keys else 0.0
 
-    mission = {}
-    if "mission" in top:
-        keys = r.mapping(top["mission"], "mission", {"route": True, "bearings": False})
-        if keys and "route" in keys:
-            route = []
-            for j, node in enumerate(r.sequence(keys["route"], "mission.route", min_len=1) or []):
-                v = r.integer(node, f"mission.route[{j}]")
-                if v is not None and v not in ids:
-                    r.error(node, f"mission.route[{j}]", f"no landmark has ID {v}",
-                            f"the landmarks are {', '.join(map(str, ids)) or 'none'}")
-                elif v is not None:
-                    route.append(v)
-            bearings = {}
-            if "bearings" in keys:
-                bnode = keys["bearings"]
-                if not isinstance(bnode, yaml.MappingNode):
-                    r.error(bnode, "mission.bearings", 'expected a mapping like {"1-2": 0}')
-                else:
-                    for k, v in bnode.value:
-                        label = str(k.value)
-                        legs = {f"{a}-{b}" for a, b in zip(route, route[1:])}
-                        if label not in legs:
-                            r.error(k, "mission.bearings", f"`{label}` is not a leg of the route",
-                                    did_you_mean(label, legs) or f"the legs are {', '.join(sorted(legs)) or 'none'}")
-                        value = r.number(v, f"mission.bearings.{label}")
-                        if value is not None:
-                            bearings[label] = value
-            mission = {"route": route, "bearings": bearings}
+    mission = _mission(r, top["mission"], "mission", ids) if "mission" in top else {}
 
     world = None
     if size and start and not r.out:
@@ -200,3 +173,49 @@ def world_from_dict(data: dict) -> World:
 def _edges(points, closed: bool):
     pts = list(points) + ([points[0]] if closed else [])
     return [(a[0], a[1], b[0], b[1]) for a, b in zip(pts, pts[1:])]
+
+
+def _mission(r: _Reader, node, where: str, ids) -> dict:
+    """{"route": [...], "bearings": {...}} of a mission mapping, its IDs among the landmarks'."""
+    keys = r.mapping(node, where, {"route": True, "bearings": False})
+    pre = f"{where}." if where else ""
+    if not keys or "route" not in keys:
+        return {}
+    route = []
+    for j, item in enumerate(r.sequence(keys["route"], f"{pre}route", min_len=1) or []):
+        v = r.integer(item, f"{pre}route[{j}]")
+        if v is not None and v not in ids:
+            r.error(item, f"{pre}route[{j}]", f"no landmark has ID {v}",
+                    f"the landmarks are {', '.join(map(str, ids)) or 'none'}")
+        elif v is not None:
+            route.append(v)
+    bearings = {}
+    if "bearings" in keys:
+        bnode = keys["bearings"]
+        if not isinstance(bnode, yaml.MappingNode):
+            r.error(bnode, f"{pre}bearings", 'expected a mapping like {"1-2": 0}')
+        else:
+            legs = {f"{a}-{b}" for a, b in zip(route, route[1:])}
+            for k, v in bnode.value:
+                label = str(k.value)
+                if label not in legs:
+                    r.error(k, f"{pre}bearings", f"`{label}` is not a leg of the route",
+                            did_you_mean(label, legs) or f"the legs are {', '.join(sorted(legs)) or 'none'}")
+                value = r.number(v, f"{pre}bearings.{label}")
+                if value is not None:
+                    bearings[label] = value
+    return {"route": route, "bearings": bearings}
+
+
+def load_mission(path: str, world: World, text: str | None = None) -> World:
+    """The world with its mission replaced by a mission file's: `{route, bearings}`, or a
+    document with a `mission` section (a world file's works); raises WorldError."""
+    r = _Reader(path)
+    root = compose(path, text, "mission")
+    node = root
+    if isinstance(root, yaml.MappingNode) and any(k.value == "mission" for k, _ in root.value):
+        node = next(v for k, v in root.value if k.value == "mission")
+    mission = _mission(r, node, "mission" if node is not root else "", {lm.id: lm for lm in world.landmarks})
+    if r.out:
+        raise WorldError(r.out)
+    return replace(world, mission=mission)
