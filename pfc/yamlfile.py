@@ -61,24 +61,24 @@ class Reader:
             self.error(node, where, f"expected a number, not `{getattr(node, 'value', '...')}`"
                        if isinstance(node, yaml.ScalarNode) else "expected a number")
             return None
-        try:
-            value = float(yaml.safe_load(node.value) if node.tag.endswith("float") else int(node.value, 0))
-        except (ValueError, TypeError):
-            self.error(node, where, f"expected a number, not `{node.value}`")
+        value = _construct(node)
+        if value is None:
+            self.error(node, where, f"expected a number, not `{_short(node.value)}`")
             return None
+        value = float(value)
         if not math.isfinite(value):
-            self.error(node, where, f"`{node.value}` is not a finite number")
+            self.error(node, where, f"`{_short(node.value)}` is not a finite number")
             return None
         if positive and value <= 0:
-            self.error(node, where, f"must be positive, not {node.value}")
+            self.error(node, where, f"must be positive, not {_short(node.value)}")
             return None
         return value
 
     def integer(self, node, where) -> int | None:
-        if not isinstance(node, yaml.ScalarNode) or node.tag != "tag:yaml.org,2002:int":
-            self.error(node, where, f"expected a whole number, not `{getattr(node, 'value', '...')}`")
-            return None
-        return int(node.value, 0)
+        value = _construct(node) if isinstance(node, yaml.ScalarNode) and node.tag == "tag:yaml.org,2002:int" else None
+        if value is None:
+            self.error(node, where, f"expected a whole number, not `{_short(getattr(node, 'value', '...'))}`")
+        return value
 
     def sequence(self, node, where, min_len=0) -> list | None:
         if not isinstance(node, yaml.SequenceNode):
@@ -99,6 +99,25 @@ class Reader:
         x, y = (self.number(v, where) for v in items)
         return None if x is None or y is None else (x, y)
 
+
+
+MAX_DIGITS = 100       # longer numbers are rejected before Python is asked to convert them
+
+
+def _construct(node) -> int | float | None:
+    """A number scalar's value, in any form YAML allows (0x1f, 1_000, 1:30, .inf), or None."""
+    if len(node.value) > MAX_DIGITS:
+        return None
+    try:
+        value = yaml.SafeLoader("").construct_object(node)
+    except (ValueError, TypeError, yaml.YAMLError):
+        return None
+    return value if isinstance(value, (int, float)) and not isinstance(value, bool) else None
+
+
+def _short(text) -> str:
+    text = str(text)
+    return text if len(text) <= 40 else text[:37] + "..."
 
 
 def compose(path: str, text: str | None, what: str):

@@ -1,11 +1,10 @@
 """The `pfc` console script end to end: exit codes, output, and no tracebacks on bad input."""
 
 
-import pytest
 from hypothesis import given, settings
-from hypothesis import strategies as st
 
 from conftest import EXAMPLES, MINI, ROOT, run_pfc, write
+from fuzzing import Judge
 
 
 def test_check_the_paper_spec():
@@ -88,59 +87,8 @@ def test_garbage_through_the_console_script(tmp_path):
 # ---------------------------------------------------------------- no input gives a traceback
 
 def _diagnose_text(tmp_path, text, exhaustive=False):
-    from pfc.check import check_spec
-    from pfc.lang.loader import load
-    path = write(tmp_path, text, "fuzz.pf")
-    loaded = load(path)
-    ds = list(loaded.diagnostics)
-    if loaded.spec is not None and not ds:
-        ds = check_spec(loaded.spec, exhaustive)
-    lines = text.replace("\r\n", "\n").replace("\r", "\n").count("\n") + 1   # as the parser counts them
-    for d in ds:
-        if d.span is not None:
-            assert 1 <= d.span.line <= lines and d.span.column >= 1
-        d.render(loaded.sources.get(path))
-    return ds
-
-
-@pytest.mark.parametrize("path", EXAMPLES, ids=lambda p: p.name)
-def test_every_truncation_of_an_example_is_handled(tmp_path, path):
-    text = path.read_text()
-    for cut in range(0, len(text), 37):
-        _diagnose_text(tmp_path, text[:cut])
-
-
-def _mutate(data):
-    text = (ROOT / "specs/quadruped.pf").read_text()
-    words = text.split(" ")
-    for _ in range(data.draw(st.integers(1, 4))):
-        i = data.draw(st.integers(0, len(words) - 1))
-        action = data.draw(st.sampled_from(["delete", "duplicate", "swap", "number", "unicode"]))
-        if action == "delete":
-            words.pop(i)
-        elif action == "duplicate":
-            words.insert(i, words[i])
-        elif action == "swap":
-            j = data.draw(st.integers(0, len(words) - 1))
-            words[i], words[j] = words[j], words[i]
-        elif action == "number":
-            words[i] = str(data.draw(st.sampled_from([10 ** 30, -10 ** 30, 0, -1, 99999])))
-        else:
-            words[i] = data.draw(st.text(min_size=1, max_size=3))
-    return " ".join(words)
-
-
-@settings(max_examples=150, deadline=None)
-@given(st.data())
-def test_token_mutations_of_the_paper_spec_are_handled(tmp_path_factory, data):
-    _diagnose_text(tmp_path_factory.mktemp("fuzz"), _mutate(data))
-
-
-@settings(max_examples=15, deadline=None)
-@given(st.data())
-def test_exhaustive_checks_survive_mutated_specs(tmp_path_factory, data):
-    """Mutations that still check (a swapped number, a dropped transition) go through verification."""
-    _diagnose_text(tmp_path_factory.mktemp("fuzz"), _mutate(data), exhaustive=True)
+    """The diagnostics of a spec text, each checked to be positioned inside it (tests/fuzzing.py)."""
+    return Judge(tmp_path, exhaustive).diagnose("spec", "fuzz.pf", text.encode("utf-8"))
 
 
 def test_huge_values_are_rejected_not_looped_over(tmp_path):

@@ -23,6 +23,7 @@ TOP_LEVEL = ("import", "const", "robot", "sensor", "group", "module", "mode",
              "arbiter", "subsumption", "table", "mission", "assert")
 MAX_SYNTAX_ERRORS = 20
 MAX_DEPTH = 200            # syntax tree levels; every later stage may recurse this deep
+MAX_DIGITS = 100           # a longer number is an error: Python refuses to convert 4,300 digits
 _DECLARATION_LINE = re.compile(r"^(%s)\b" % "|".join(TOP_LEVEL), re.M)   # unindented: top level
 
 
@@ -58,10 +59,13 @@ def parse_text(text: str, path: str) -> tuple[m.SpecFile | None, list[Diagnostic
             work = _blank(work, resume)
     if diagnostics:
         return None, diagnostics, []
-    deep = _too_deep(tree)
+    deep, long = _too_deep(tree)
     if deep is not None:
         return None, [Diagnostic(ERROR, f"this is nested more than {MAX_DEPTH} levels deep", _node_span(path, deep),
                                  "split the guard, or name its parts with groups")], []
+    if long is not None:
+        return None, [Diagnostic(ERROR, f"this number has {len(long.lstrip('+-')):,} digits", _tok_span(path, long),
+                                 f"numbers in a spec have at most {MAX_DIGITS} digits")], []
     try:
         items = _Build(path).transform(tree)
     except VisitError as e:       # a bug in _Build, never the user's input: say so plainly
@@ -69,15 +73,20 @@ def parse_text(text: str, path: str) -> tuple[m.SpecFile | None, list[Diagnostic
     return m.SpecFile(path=path, items=tuple(items)), [], comments
 
 
-def _too_deep(tree: Tree) -> Tree | None:
-    """The first node deeper than MAX_DEPTH, found without recursion."""
-    stack = [(tree, 0)]
+def _too_deep(tree: Tree) -> tuple[Tree | None, Token | None]:
+    """The first node deeper than MAX_DEPTH, and the first number longer than MAX_DIGITS
+    (Python will not convert it), found without recursion."""
+    stack, long = [(tree, 0)], None
     while stack:
         node, depth = stack.pop()
         if depth > MAX_DEPTH:
-            return node
-        stack.extend((child, depth + 1) for child in node.children if isinstance(child, Tree))
-    return None
+            return node, None
+        for child in node.children:
+            if isinstance(child, Tree):
+                stack.append((child, depth + 1))
+            elif long is None and child.type == "INT" and len(child) > MAX_DIGITS:
+                long = child
+    return None, long
 
 
 def _node_span(path: str, node: Tree) -> m.Span | None:

@@ -1,0 +1,353 @@
+"""Mutated copies of every file pfc reads, and the verdict each one must get.
+
+Shared by tests/test_fuzz.py (seconds of it in every test run) and bench/fuzz (hours). Every
+input must be accepted, or rejected with diagnostics that are all positioned inside the file;
+anything else (an exception escaping, an error with no position or one outside the file, a
+judge running past its time limit) is a `Finding`. Inputs are made from (seed, index), so a
+finding is reproduced by its seed and index alone.
+"""
+
+from __future__ import annotations
+
+import os
+import pathlib
+import random
+import re
+import shutil
+import signal
+import traceback
+from collections import Counter
+from dataclasses import dataclass, field
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+SPECS = ROOT / "specs"
+HANG_SECONDS = 60          # one input judged for longer than this is a hang
+
+
+# ---------------------------------------------------------------- the corpus
+def corpus(trace_dir: pathlib.Path) -> list[tuple[str, str, bytes]]:
+    """(kind, path relative to specs/, bytes) of every file pfc reads, and one trace of ours."""
+    files = [("spec", p) for p in sorted(SPECS.rglob("*.pf"))]
+    files += [("world", p) for p in sorted((SPECS / "worlds").glob("*.yaml"))]
+    files += [("hardware", p) for p in sorted((SPECS / "hardware").glob("*.yaml"))]
+    out = [(kind, str(p.relative_to(SPECS)), p.read_bytes()) for kind, p in files]
+    out.append(("mission", "mission.yaml", b'route: [1, 2]\nbearings: {"1-2": 0}\n'))
+    out.append(("trace", "trace.jsonl", _trace(trace_dir)))
+    return out
+
+
+def _trace(folder: pathlib.Path) -> bytes:
+    """A 3-second trace of the paper's spec, written the way `pfc sim --trace` writes it."""
+    from pfc.lang.loader import load
+    from pfc.sim.engine import compiled_controller, run
+    from pfc.sim.world import load_world
+
+    path = folder / "seed-trace.jsonl"
+    if not path.exists():
+        loaded = load(str(SPECS / "quadruped.pf"))
+        package = compiled_controller(loaded.spec, loaded.sources)
+        with open(path, "w", encoding="utf-8") as f:
+            run(package, load_world(str(SPECS / "worlds/t_junction.yaml")), max_time=3, trace=f)
+    return path.read_bytes()
+
+
+# ---------------------------------------------------------------- mutations
+UNICODE = ["\u202e", "\u2066", "\u200b", "\ufeff", "\u0000", "\u00a0", "\u2028", "\u0301", "е", "Ｆ", "😀",
+           "\\", "\"", "'", "\n", "\r", "\t", "{", "}", "[", "]", ":", "#", "-", "..", "__import__"]
+NUMBERS = [b"0", b"-1", b"99999999999999999999999999999999", b"-99999999999999999999999999999999",
+           b"1e309", b"-1e309", b".nan", b".inf", b"NaN", b"Infinity", b"1.5", b"0x10", b"1_000"]
+TOKEN = re.compile(rb"\w+|\s+|.", re.S)
+
+
+def _span(rng, data):
+    i = rng.randrange(len(data) + 1)
+    return i, min(len(data), i + rng.randint(1, 16))
+
+
+def delete(rng, data):
+    i, j = _span(rng, data)
+    return data[:i] + data[j:]
+
+
+def duplicate(rng, data):
+    i, j = _span(rng, data)
+    return data[:j] + data[i:j] + data[j:]
+
+
+def swap(rng, data):
+    (i, j), (k, n) = sorted([_span(rng, data), _span(rng, data)])
+    if k < j:
+        return data
+    return data[:i] + data[k:n] + data[j:k] + data[i:j] + data[n:]
+
+
+def truncate(rng, data):
+    return data[:rng.randrange(len(data) + 1)]
+
+
+def unicode(rng, data):
+    i = rng.randrange(len(data) + 1)
+    junk = "".join(rng.choice(UNICODE) for _ in range(rng.randint(1, 4))).encode("utf-8")
+    return data[:i] + junk + data[i:]
+
+
+def raw_bytes(rng, data):
+    i = rng.randrange(len(data) + 1)
+    return data[:i] + bytes(rng.randrange(256) for _ in range(rng.randint(1, 4))) + data[i:]
+
+
+def huge_number(rng, data):
+    numbers = [m.span() for m in re.finditer(rb"-?\d+(\.\d+)?", data)]
+    if not numbers:
+        return data
+    i, j = rng.choice(numbers)
+    return data[:i] + rng.choice(NUMBERS) + data[j:]
+
+
+def nesting(rng, data):
+    i = rng.randrange(len(data) + 1)
+    opener = rng.choice([b"(", b"not ", b"[", b"{", b"- "])
+    return data[:i] + opener * rng.choice([50, 500, 5000]) + data[i:]
+
+
+def long_line(rng, data):
+    i = rng.randrange(len(data) + 1)
+    return data[:i] + rng.choice([b"x", b"#", b"9", b" "]) * rng.choice([10_000, 1_000_000]) + data[i:]
+
+
+def line_ends(rng, data):
+    return data.replace(b"\n", rng.choice([b"\r\n", b"\r"]))
+
+
+def bom(rng, data):
+    return b"\xef\xbb\xbf" + data
+
+
+def nul(rng, data):
+    i = rng.randrange(len(data) + 1)
+    return data[:i] + b"\x00" + data[i:]
+
+
+def _tokens(rng, data, action):
+    tokens = TOKEN.findall(data)
+    if not tokens:
+        return data
+    i = rng.randrange(len(tokens))
+    if action == "delete":
+        tokens.pop(i)
+    elif action == "duplicate":
+        tokens.insert(i, tokens[i])
+    else:
+        j = rng.randrange(len(tokens))
+        tokens[i], tokens[j] = tokens[j], tokens[i]
+    return b"".join(tokens)
+
+
+def token_delete(rng, data):
+    return _tokens(rng, data, "delete")
+
+
+def token_duplicate(rng, data):
+    return _tokens(rng, data, "duplicate")
+
+
+def token_swap(rng, data):
+    return _tokens(rng, data, "swap")
+
+
+MUTATORS = {f.__name__.replace("_", "-"): f for f in (
+    delete, duplicate, swap, truncate, unicode, raw_bytes, huge_number, nesting, long_line, line_ends, bom,
+    nul, token_delete, token_duplicate, token_swap)}
+RARE = {"long-line"}        # slow to judge (a 1 MB line): drawn a tenth as often
+
+
+def mutate(seed: int, index: int, files):
+    """The index-th input of a run: (kind, name, mutator names, bytes), from (seed, index) alone."""
+    rng = random.Random(f"{seed}:{index}")
+    kind, name, data = rng.choice(files)
+    names = []
+    for _ in range(rng.choice([1, 1, 1, 2, 3])):
+        mutator = rng.choice(sorted(MUTATORS))
+        if mutator in RARE and rng.random() > 0.1:
+            mutator = "delete"
+        names.append(mutator)
+        data = MUTATORS[mutator](rng, data)
+    return kind, name, "+".join(names), data
+
+
+# ---------------------------------------------------------------- verdicts
+class Finding(Exception):
+    """An input pfc did not answer properly."""
+
+
+class _Hang(BaseException):
+    pass
+
+
+def _alarm(signum, frame):
+    raise _Hang()
+
+
+def _lines(data: bytes) -> tuple[int, int]:
+    """(lines, longest line) of a file under any reading of its line breaks: bounds for positions."""
+    text = data.decode("utf-8", "replace")
+    breaks = len(re.findall(r"\r\n|[\r\n\x85\u2028\u2029\x0b\x0c\x1c-\x1e]", text))
+    longest = max((len(x) for x in text.replace("\r\n", "\n").split("\n")), default=0)
+    return breaks + 1, longest
+
+
+@dataclass
+class Judge:
+    """Writes an input where its kind belongs (beside a copy of specs/, for imports) and reads
+    it as pfc does."""
+    folder: pathlib.Path
+    exhaustive: bool = True
+    _spec: object = field(default=None, repr=False)
+    _world: object = field(default=None, repr=False)
+
+    def __post_init__(self):
+        if not (self.folder / "specs").exists():
+            shutil.copytree(SPECS, self.folder / "specs")
+
+    def __call__(self, kind: str, name: str, data: bytes, timeout: float = HANG_SECONDS) -> str:
+        """"accepted" or "diagnosed"; raises Finding for anything else."""
+        errors = [d for d in self.diagnose(kind, name, data, timeout) if d.is_error]
+        return "diagnosed" if errors else "accepted"
+
+    def diagnose(self, kind: str, name: str, data: bytes, timeout: float = HANG_SECONDS) -> list:
+        """The diagnostics pfc gives for the input, each checked; raises Finding."""
+        path = self.folder / "specs" / name
+        original = (SPECS / name).read_bytes() if (SPECS / name).exists() else None
+        path.write_bytes(data)
+        old = signal.signal(signal.SIGALRM, _alarm) if timeout else None
+        if timeout:
+            signal.setitimer(signal.ITIMER_REAL, timeout)
+        try:
+            diagnostics = getattr(self, kind)(str(path))
+        except _Hang:
+            raise Finding(f"{kind} {name}: still judging after {timeout:g} s") from None
+        except Finding:
+            raise
+        except BaseException as e:        # noqa: BLE001 - any escape is what we look for
+            raise Finding(f"{kind} {name}: {type(e).__name__} escaped:\n{traceback.format_exc()}") from e
+        finally:
+            if timeout:
+                signal.setitimer(signal.ITIMER_REAL, 0)
+                signal.signal(signal.SIGALRM, old)
+            if original is not None:
+                path.write_bytes(original)     # an import of it by another spec reads the real one
+        for d in diagnostics:
+            if d.span is None:
+                raise Finding(f"{kind} {name}: a diagnostic with no position: {d.message}")
+            source = data if d.span.path == str(path) else pathlib.Path(d.span.path).read_bytes()
+            lines, longest = _lines(source)
+            if not (1 <= d.span.line <= lines and 1 <= d.span.column <= longest + 1):
+                raise Finding(f"{kind} {name}: {d.span.line}:{d.span.column} is outside the file "
+                              f"({lines} lines, the longest {longest}): {d.message}")
+            d.render(source.decode("utf-8", "replace"))
+        return diagnostics
+
+    # one method per kind: the diagnostics pfc gives for the file
+    def spec(self, path):
+        from pfc.check import check_spec
+        from pfc.lang.loader import load
+
+        loaded = load(path)
+        if loaded.spec is None or loaded.diagnostics:
+            return loaded.diagnostics
+        return check_spec(loaded.spec, self.exhaustive)
+
+    def world(self, path):
+        from pfc.sim.world import WorldError, load_world
+        try:
+            load_world(path)
+        except WorldError as e:
+            return e.diagnostics
+        return []
+
+    def hardware(self, path):
+        from pfc.hardware import YamlError, load_profile
+        try:
+            load_profile(path, self.paper())
+        except YamlError as e:
+            return e.diagnostics
+        return []
+
+    def mission(self, path):
+        from pfc.sim.world import WorldError, load_mission, load_world
+        if self._world is None:
+            self._world = load_world(str(SPECS / "worlds/paper_corridor.yaml"))
+        try:
+            load_mission(path, self._world)
+        except WorldError as e:
+            return e.diagnostics
+        return []
+
+    def trace(self, path):
+        from pfc.sim.trace import TraceError, read_trace
+        try:
+            read_trace(path)
+        except TraceError as e:
+            return [e.diagnostic]
+        return []
+
+    def paper(self):
+        if self._spec is None:
+            from pfc.lang.loader import load
+            self._spec = load(str(SPECS / "quadruped.pf")).spec
+        return self._spec
+
+
+@dataclass
+class Tally:
+    verdicts: Counter = field(default_factory=Counter)      # (kind, verdict) -> inputs
+    mutators: Counter = field(default_factory=Counter)      # mutator -> inputs
+    findings: list = field(default_factory=list)            # (seed, index, message)
+
+    @property
+    def inputs(self) -> int:
+        return sum(self.verdicts.values())
+
+    def add(self, other: "Tally"):
+        self.verdicts.update(other.verdicts)
+        self.mutators.update(other.mutators)
+        self.findings += other.findings
+
+
+def run(judge: Judge, files, seed: int, start: int, count: int, progress=None) -> Tally:
+    """Judge inputs start .. start+count-1 of a seed's sequence."""
+    tally = Tally()
+    for index in range(start, start + count):
+        kind, name, mutators, data = mutate(seed, index, files)
+        try:
+            verdict = judge(kind, name, data)
+        except Finding as f:
+            verdict = "FINDING"
+            tally.findings.append((seed, index, str(f)))
+        tally.verdicts[(kind, verdict)] += 1
+        for m in mutators.split("+"):
+            tally.mutators[m] += 1
+        if progress:
+            progress(index, kind, mutators, verdict)
+    return tally
+
+
+def truncations(judge: Judge, files, step: int = 1, kinds=None) -> Tally:
+    """Every truncation (every `step` bytes) of every file, each one judged."""
+    tally = Tally()
+    for kind, name, data in files:
+        if kinds and kind not in kinds:
+            continue
+        for cut in range(0, len(data) + 1, step):
+            try:
+                verdict = judge(kind, name, data[:cut])
+            except Finding as f:
+                verdict = "FINDING"
+                tally.findings.append(("truncation", f"{name}[:{cut}]", str(f)))
+            tally.verdicts[(kind, verdict)] += 1
+        tally.mutators["truncate"] += len(range(0, len(data) + 1, step))
+    return tally
+
+
+def environment_ok() -> bool:
+    return hasattr(signal, "setitimer") and os.name == "posix"

@@ -1,0 +1,77 @@
+"""A CI-sized fuzz run over every file pfc reads (bench/fuzz runs the same for hours).
+
+Every mutated spec, world, hardware profile, mission and trace must be accepted or get
+diagnostics positioned inside the file: never an exception, an unpositioned error or a hang.
+The counts each test tried are printed (`pytest -s`) and recorded in docs/reliability.md.
+"""
+
+import pytest
+
+import fuzzing
+from fuzzing import MUTATORS, Finding, Judge, corpus, run, truncations
+
+SEED = 2026
+
+
+@pytest.fixture(scope="module")
+def files(tmp_path_factory):
+    return corpus(tmp_path_factory.mktemp("corpus"))
+
+
+@pytest.fixture(scope="module")
+def judge(tmp_path_factory):
+    return Judge(tmp_path_factory.mktemp("judge"))
+
+
+def test_random_mutations_of_every_file_are_answered(files, judge):
+    tally = run(judge, files, SEED, 0, 700)
+    print(f"\n{tally.inputs} mutated inputs: {dict(tally.verdicts)}")
+    assert tally.findings == []
+    kinds = {kind for kind, _, _ in files}
+    # every kind of file, both answers for each, and every mutator came up
+    assert {(k, v) for k, v in tally.verdicts} >= {(k, v) for k in kinds for v in ("accepted", "diagnosed")}
+    assert set(tally.mutators) == set(MUTATORS)
+
+
+def test_every_truncation_of_every_file_is_answered(files, judge):
+    # every length of the YAML files, the mission and the trace; every 13th of the specs
+    small = truncations(judge, files, step=1, kinds={"world", "hardware", "mission", "trace"})
+    specs = truncations(judge, files, step=13, kinds={"spec"})
+    print(f"\n{small.inputs + specs.inputs} truncations: {dict(small.verdicts) | dict(specs.verdicts)}")
+    assert small.findings == [] and specs.findings == []
+    assert small.inputs > 10_000 and specs.inputs > 1_500
+
+
+def test_the_judge_catches_what_it_must(tmp_path, monkeypatch):
+    """Planted faults, one of each kind a finding can be: the oracle itself can fail."""
+    from pfc.diagnostics import ERROR, Diagnostic
+    from pfc.model import Span
+
+    judge = Judge(tmp_path)
+    world = (fuzzing.SPECS / "worlds/u_trap.yaml").read_bytes()
+    assert judge("world", "worlds/u_trap.yaml", world) == "accepted"
+    assert judge("world", "worlds/u_trap.yaml", world.replace(b"size", b"sise")) == "diagnosed"
+
+    def escapes(path):
+        raise KeyError("size")
+
+    def outside(path):
+        return [Diagnostic(ERROR, "planted", Span(path, 999, 1, 999, 2))]
+
+    def unpositioned(path):
+        return [Diagnostic(ERROR, "planted", None)]
+
+    def hangs(path):
+        while True:
+            pass
+
+    for fault, expected in [(escapes, "KeyError escaped"), (outside, "999:1 is outside the file"),
+                            (unpositioned, "a diagnostic with no position"), (hangs, "still judging after")]:
+        monkeypatch.setattr(judge, "world", fault)
+        with pytest.raises(Finding, match=expected):
+            judge("world", "worlds/u_trap.yaml", world, timeout=0.5)
+
+
+def test_inputs_are_reproduced_from_seed_and_index(files):
+    assert fuzzing.mutate(SEED, 41, files) == fuzzing.mutate(SEED, 41, files)
+    assert fuzzing.mutate(SEED, 41, files) != fuzzing.mutate(SEED, 42, files)
