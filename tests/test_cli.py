@@ -96,6 +96,9 @@ def test_huge_values_are_rejected_not_looped_over(tmp_path):
     msgs = [d.message for d in _diagnose_text(tmp_path, text)]
     assert "sensor `dist` has 100000000000000000000 elements; 1 .. 64 are allowed" in msgs
     assert "1000000000000 stride levels are too many (at most 101)" in msgs
+    # past 4,300 digits Python refuses to convert a number: pfc stops at 100, with the place
+    [d] = _diagnose_text(tmp_path, MINI.replace("const GO = 6", "const GO = " + "7" * 5000))
+    assert d.message == "this number has 5,000 digits" and (d.span.line, d.span.column) == (1, 12)
 
 
 def test_deep_nesting_is_a_diagnostic_not_a_recursion_error(tmp_path):

@@ -99,7 +99,24 @@ BAD_WORLDS = [
     ("size: [a, 100]\nlandmarks: []\nstart: {at: [50, 50]}\n", 1, 8, "size: expected a number, not `a`"),
     ("landmarks: []\nstart: {at: [50, 50]}\n", 1, 1, "missing key `size`"),
     ("size: " + "[" * 5000 + "]" * 5000 + "\n", 1, 1, "nested too deeply to read"),
+    ("size: [100, 1" + "0" * 5000 + "]\nlandmarks: []\nstart: {at: [50, 50]}\n", 1, 13,
+     "size: expected a number, not `1000000"),
 ]
+
+
+def test_a_world_that_is_not_utf8_gets_the_bad_bytes_position(tmp_path):
+    path = tmp_path / "w.yaml"
+    path.write_bytes(b"size: [100, 100]\nlandmarks: []\nname: caf\xe9\n")
+    r = run_pfc("sim", "specs/quadruped.pf", "--world", str(path), "--headless")
+    assert r.returncode == 1 and f"{path}:3:10: error: the file is not UTF-8 text (byte 0xe9)" in r.stderr
+
+
+def test_yaml_numbers_in_every_form_yaml_allows(tmp_path):
+    """YAML 1.1 integers Python's int() refuses: octal 017, sexagesimal 1:30, 1_000, 0x1f."""
+    path = write(tmp_path, "size: [1_000, 0x1f4]\nlandmarks: [{id: 017, at: [10, 10]}]\n"
+                           "start: {at: [500, 250], heading: 1:30}\n", "w.yaml")
+    world = load_world(path)
+    assert world.size == (1000, 500) and world.landmarks[0].id == 15 and world.heading == 90
 
 
 @pytest.mark.parametrize("text, line, col, message", BAD_WORLDS, ids=[m.split(":")[0] for *_, m in BAD_WORLDS])
