@@ -20,7 +20,8 @@ import re
 import shlex
 import shutil
 import subprocess
-import tempfile
+
+from .util import abandoned, remove, scratch
 
 MANIFEST = "manifest.json"
 
@@ -113,8 +114,10 @@ def deploy_local(folder: str, root: str, dry_run: bool = False) -> list[str]:
     versions = os.path.join(root, "versions")
     os.makedirs(versions, exist_ok=True)
     final = os.path.join(versions, vid)
+    for leftover in abandoned(versions, "copy") + abandoned(root, "current"):
+        remove(leftover)                   # what a deploy killed midway left behind
     if not os.path.isdir(final):
-        tmp = tempfile.mkdtemp(prefix=f".{vid}.", dir=versions)
+        tmp = scratch(versions, "copy")
         try:
             shutil.copytree(folder, os.path.join(tmp, package), ignore=shutil.ignore_patterns("__pycache__"))
             for name, digest in manifest["files"].items():              # check where it landed
@@ -124,9 +127,10 @@ def deploy_local(folder: str, root: str, dry_run: bool = False) -> list[str]:
         except BaseException:
             shutil.rmtree(tmp, ignore_errors=True)
             raise
-    link_tmp = os.path.join(root, f".current.{os.getpid()}")
+    link_tmp = os.path.join(scratch(root, "current"), "link")
     os.symlink(os.path.join("versions", vid), link_tmp)
     os.replace(link_tmp, os.path.join(root, "current"))            # the one step that goes live
+    os.rmdir(os.path.dirname(link_tmp))
     return steps + [f"{root}/current -> versions/{vid}"]
 
 

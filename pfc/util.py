@@ -2,7 +2,11 @@
 
 from __future__ import annotations
 
+import ctypes
+import errno
 import os
+import re
+import shutil
 import tempfile
 
 
@@ -26,3 +30,55 @@ def write_bytes_atomic(path: str, data: bytes) -> None:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
+
+
+# ---------------------------------------------------------------- work in progress, and its leftovers
+
+def scratch(parent: str, label: str) -> str:
+    """A new hidden folder in `parent` for work in progress, named after this process so that a
+    later run can tell it was abandoned (the process was killed before it cleaned up)."""
+    return tempfile.mkdtemp(prefix=f".{label}.pfc{os.getpid()}.", dir=parent)
+
+
+def abandoned(parent: str, label: str) -> list[str]:
+    """The scratch folders or files of `label` in `parent` whose process is gone."""
+    pattern = re.compile(rf"\.{re.escape(label)}\.pfc(\d+)\..*")
+    found = []
+    for name in sorted(os.listdir(parent)) if os.path.isdir(parent) else []:
+        match = pattern.fullmatch(name)
+        if match and not _alive(int(match.group(1))):
+            found.append(os.path.join(parent, name))
+    return found
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:        # someone else's process
+        return True
+    return True
+
+
+def remove(path: str) -> None:
+    if os.path.isdir(path) and not os.path.islink(path):
+        shutil.rmtree(path, ignore_errors=True)
+    elif os.path.lexists(path):
+        os.unlink(path)
+
+
+def exchange(a: str, b: str) -> bool:
+    """Swap two paths in one step where the system can (Linux's renameat2 RENAME_EXCHANGE), so
+    that no moment exists when neither is in place; False where it cannot."""
+    try:
+        renameat2 = ctypes.CDLL(None, use_errno=True).renameat2
+    except (OSError, AttributeError):
+        return False
+    at_fdcwd, rename_exchange = -100, 2
+    if renameat2(at_fdcwd, os.fsencode(a), at_fdcwd, os.fsencode(b), rename_exchange) == 0:
+        return True
+    err = ctypes.get_errno()
+    if err in (errno.EINVAL, errno.ENOSYS, errno.ENOTSUP, errno.EPERM):
+        return False
+    raise OSError(err, os.strerror(err), a)

@@ -169,3 +169,91 @@ def test_hostile_names_and_file_names_stay_inert(tmp_path):
         sys.path.remove(str(tmp_path))
         for mod in [m for m in sys.modules if m == "evil" or m.startswith("evil.")]:
             del sys.modules[mod]
+
+
+# ---------------------------------------------------------------- a compile killed midway
+
+KILLED_COMPILE = """
+import os, signal, sys
+sys.path.insert(0, {root!r})
+from pfc import codegen, util
+from pfc.lang.loader import load
+where, fallback = sys.argv[1], sys.argv[2] == "fallback"
+calls = []
+if where == "write":                  # killed by the kernel while the third file is written
+    def fsync(fd):
+        calls.append(fd)
+        if len(calls) == 3:
+            os.kill(os.getpid(), signal.SIGKILL)
+    os.fsync = fsync
+if fallback:                          # a system without RENAME_EXCHANGE: two renames
+    codegen.exchange = lambda a, b: False
+if where == "swap":                   # killed between the two renames
+    real = os.rename
+    def rename(a, b):
+        real(a, b)
+        if ".old." in b:
+            os.kill(os.getpid(), signal.SIGKILL)
+    os.rename = rename
+loaded = load({spec!r})
+codegen.write_package(codegen.render(loaded.spec, loaded.sources, "pkg"), {out!r})
+"""
+
+
+def _whole_package(out):
+    """The folder's files are exactly its manifest's, byte for byte; and it imports and steps."""
+    manifest = json.loads((out / "manifest.json").read_text())
+    names = {p for p in os.listdir(out) if p != "__pycache__"}
+    assert names == set(manifest["files"]) | {"manifest.json"}
+    for name, digest in manifest["files"].items():
+        assert hashlib.sha256((out / name).read_bytes()).hexdigest() == digest, name
+    done = subprocess.run([sys.executable, "-S", "-c", "import pkg; print(pkg.Controller().step("
+                           "{'dist': [50, 50, 50]}).behavior)"], cwd=out.parent, capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    return manifest
+
+
+@pytest.mark.parametrize("where, fallback", [("write", "exchange"), ("swap", "fallback"), ("write", "fallback")])
+def test_a_compile_killed_midway_leaves_the_previous_package_usable(tmp_path, where, fallback):
+    old_spec, new_spec = write(tmp_path, MINI, "a.pf"), write(tmp_path, MINI.replace("GO = 6", "GO = 7"), "b.pf")
+    out = tmp_path / "pkg"
+    assert run_pfc("compile", old_spec, "-o", str(out)).returncode == 0
+    before = _whole_package(out)
+    script = KILLED_COMPILE.format(root=str(ROOT), spec=new_spec, out=str(out))
+    done = subprocess.run([sys.executable, "-c", script, where, fallback], capture_output=True, text=True)
+    assert done.returncode == -9, done.stderr
+    leftovers = [p for p in os.listdir(tmp_path) if p.startswith(".pkg.")]
+    assert leftovers                                   # it really died in the middle
+    if where == "swap":
+        assert not out.exists()                        # the one moment two renames leave open
+    else:
+        assert _whole_package(out) == before
+    # the next compile puts back what was moved aside, clears the leftovers, and goes on
+    assert run_pfc("compile", new_spec, "-o", str(out)).returncode == 0
+    after = _whole_package(out)
+    assert after["spec_sha256"] != before["spec_sha256"]
+    assert [p for p in os.listdir(tmp_path) if p.startswith(".")] == []
+
+
+def test_compiles_killed_at_20_moments_leave_one_whole_package_each_time(tmp_path):
+    """A real process killed at moments spread over a whole compile: old or new, never a mix."""
+    import time
+
+    old_spec, new_spec = write(tmp_path, MINI, "a.pf"), write(tmp_path, MINI.replace("GO = 6", "GO = 7"), "b.pf")
+    out = tmp_path / "pkg"
+    assert run_pfc("compile", old_spec, "-o", str(out)).returncode == 0
+    hashes = {_whole_package(out)["spec_sha256"]}
+    start = time.perf_counter()
+    assert run_pfc("compile", new_spec, "-o", str(out)).returncode == 0
+    duration = time.perf_counter() - start
+    hashes.add(_whole_package(out)["spec_sha256"])
+    seen = set()
+    for k in range(20):
+        spec = (old_spec, new_spec)[k % 2]
+        proc = subprocess.Popen([sys.executable, "-m", "pfc.cli", "compile", spec, "-o", str(out)],
+                                cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        time.sleep(duration * (k + 1) / 21)
+        proc.kill()
+        proc.wait()
+        seen.add(_whole_package(out)["spec_sha256"])
+    assert seen <= hashes

@@ -81,6 +81,41 @@ def test_a_copy_failing_midway_leaves_the_live_version(package, tmp_path, monkey
     assert manifest["spec"] == "quadruped_opposite.pf"
 
 
+KILLED_DEPLOY = """
+import os, shutil, signal, sys
+sys.path.insert(0, {root!r})
+from pfc import deploy
+real, count = shutil.copyfile, []
+def copyfile(src, dst, **kw):          # killed by the kernel while the third file is copied
+    count.append(src)
+    if len(count) == 3:
+        os.kill(os.getpid(), signal.SIGKILL)
+    return real(src, dst, **kw)
+shutil.copyfile = copyfile
+deploy.deploy_local({package!r}, {target!r})
+"""
+
+
+def test_a_deploy_killed_midway_leaves_the_live_version_and_the_next_one_cleans_up(package, tmp_path):
+    from pfc import deploy
+
+    target = tmp_path / "robot"
+    deploy.deploy_local(str(package), str(target))
+    before = os.readlink(target / "current")
+    other = tmp_path / "pkg2" / "quadruped"
+    shutil.copytree(ROOT / "generated" / "quadruped_opposite", other)
+    script = KILLED_DEPLOY.format(root=str(ROOT), package=str(other), target=str(target))
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True)
+    assert done.returncode == -9, done.stderr
+    half = [p for p in os.listdir(target / "versions") if p.startswith(".copy.")]
+    assert half                                              # it died with a version half copied
+    assert os.readlink(target / "current") == before and live_decision(target) == "GoForward"
+    deploy.deploy_local(str(other), str(target))
+    assert os.readlink(target / "current") != before and live_decision(target) == "GoForward"
+    assert not [p for p in os.listdir(target / "versions") if p.startswith(".")]
+    assert not [p for p in os.listdir(target) if p.startswith(".")]
+
+
 def free_port():
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))

@@ -15,13 +15,13 @@ import json
 import os
 import pprint
 import shutil
-import tempfile
 from importlib import resources
 
 import jinja2
 
 from .. import __version__
 from .. import model as m
+from ..util import abandoned, exchange, remove, scratch
 from .lower import lower
 
 RUNTIME_FILES = ("drivers.py", "engine.py", "miniyaml.py", "pf.py", "protocol.py")   # copied verbatim into every package
@@ -125,6 +125,19 @@ def is_generated(folder: str) -> bool:
         return False
 
 
+def _recover(out_dir: str) -> None:
+    """Undo what a compile killed midway left: put back a package it had moved aside, and
+    remove its half-written folders."""
+    parent, name = os.path.dirname(out_dir), os.path.basename(out_dir)
+    for old in abandoned(parent, f"{name}.old"):
+        if not os.path.exists(out_dir):
+            os.rename(old, out_dir)
+        else:
+            remove(old)
+    for new in abandoned(parent, f"{name}.new"):
+        remove(new)
+
+
 def write_package(files: dict[str, str], out_dir: str) -> None:
     """Write the files as `out_dir`, replacing a previous pfc package only once all are written."""
     out_dir = os.path.abspath(out_dir)
@@ -136,16 +149,22 @@ def write_package(files: dict[str, str], out_dir: str) -> None:
                                "refusing to overwrite it")
     parent = os.path.dirname(out_dir)
     os.makedirs(parent, exist_ok=True)
-    tmp = tempfile.mkdtemp(prefix=f".{os.path.basename(out_dir)}.new-", dir=parent)
+    _recover(out_dir)
+    name = os.path.basename(out_dir)
+    tmp = scratch(parent, f"{name}.new")
     try:
-        for name, text in sorted(files.items()):
-            with open(os.path.join(tmp, name), "w", encoding="utf-8", newline="\n") as f:
+        for file, text in sorted(files.items()):
+            with open(os.path.join(tmp, file), "w", encoding="utf-8", newline="\n") as f:
                 f.write(text)
                 f.flush()
                 os.fsync(f.fileno())
         os.chmod(tmp, 0o755)
-        if os.path.exists(out_dir):
-            old = tempfile.mkdtemp(prefix=f".{os.path.basename(out_dir)}.old-", dir=parent)
+        if not os.path.exists(out_dir):
+            os.rename(tmp, out_dir)
+        elif exchange(tmp, out_dir):            # one step: the old package is now in tmp
+            shutil.rmtree(tmp, ignore_errors=True)
+        else:                                   # two renames; a crash between them is undone by _recover
+            old = scratch(parent, f"{name}.old")
             os.rmdir(old)
             os.rename(out_dir, old)
             try:
@@ -154,8 +173,6 @@ def write_package(files: dict[str, str], out_dir: str) -> None:
                 os.rename(old, out_dir)         # put the previous package back
                 raise
             shutil.rmtree(old, ignore_errors=True)
-        else:
-            os.rename(tmp, out_dir)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
