@@ -33,8 +33,8 @@ def _load_checked(path: str, strict: bool = False):
     if unreadable and loaded.spec is None and not loaded.sources:
         _fail_usage(unreadable[0].message)
     diagnostics = list(loaded.diagnostics)
-    if loaded.spec is not None and not diagnostics:
-        diagnostics = check_spec(loaded.spec)
+    if loaded.spec is not None and not any(d.is_error for d in diagnostics):
+        diagnostics += check_spec(loaded.spec)
     if diagnostics:
         click.echo(render_all(diagnostics, loaded.sources), err=True)
     errors = sum(d.is_error or (strict and d.severity == "warning") for d in diagnostics)

@@ -77,8 +77,8 @@ def diagnose(tmp_path, text, name="spec.pf"):
 
     loaded = load(write(tmp_path, text, name))
     ds = list(loaded.diagnostics)
-    if loaded.spec is not None and not ds:
-        ds = check_spec(loaded.spec)
+    if loaded.spec is not None and not any(d.is_error for d in ds):
+        ds += check_spec(loaded.spec)
     return [(d.severity, d.span.line if d.span else 0, d.span.column if d.span else 0,
              d.message, d.hint) for d in ds]
 

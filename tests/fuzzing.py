@@ -253,9 +253,9 @@ class Judge:
         from pfc.lang.loader import load
 
         loaded = load(path)
-        if loaded.spec is None or loaded.diagnostics:
+        if loaded.spec is None or any(d.is_error for d in loaded.diagnostics):
             return loaded.diagnostics
-        return check_spec(loaded.spec, self.exhaustive)
+        return loaded.diagnostics + check_spec(loaded.spec, self.exhaustive)
 
     def world(self, path):
         from pfc.sim.world import WorldError, load_world

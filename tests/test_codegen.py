@@ -257,3 +257,38 @@ def test_compiles_killed_at_20_moments_leave_one_whole_package_each_time(tmp_pat
         proc.wait()
         seen.add(_whole_package(out)["spec_sha256"])
     assert seen <= hashes
+
+
+BIDI = "\u202e\u2066\u2069\u200f"
+
+
+def test_keywords_look_alikes_and_bidi_controls_are_rejected_or_inert(tmp_path):
+    # Python keywords and builtins are fine names in a spec: they reach Python only as data
+    hostile = MINI
+    for old, new in [("Avoid", "class"), ("Clear", "None"), ("Blocked", "lambda"), ("Forward", "import")]:
+        hostile = re.sub(rf"\b{old}\b", new, hostile)
+    # bidi controls in a comment and a file name with a backslash and bidi controls
+    hostile = hostile.replace("const GO = 6", f"const GO = 6  # {BIDI} sneaky")
+    path = write(tmp_path, hostile, f"ev\\il{BIDI}.pf")
+    loaded = load(path)
+    [w] = [d for d in loaded.diagnostics]
+    assert w.severity == "warning" and w.message == ("invisible bidirectional control characters "
+                                                     "U+202E, U+2066, U+2069, U+200F")
+    assert (w.span.line, w.span.column) == (1, 17)
+    files = render(loaded.spec, loaded.sources, "evil2")
+    for text in files.values():
+        assert not any(c in text for c in BIDI) and "ev\\il" not in text
+        ast.parse(text)
+    write_package(files, str(tmp_path / "evil2"))
+    done = subprocess.run([sys.executable, "-S", "-c", "import evil2; d = evil2.Controller().step({'dist': [100] * 3});"
+                           "print(d.behavior, d.module_states)"], cwd=tmp_path, capture_output=True, text=True)
+    assert done.stdout.strip() == "import {'class': 'None'}", done.stderr
+    # a look-alike letter (Cyrillic А) or a bidi control outside a comment is a positioned error
+    for bad, col in [(MINI.replace("module Avoid", "module \u0410void"), 8),
+                     (MINI.replace("module Avoid", "module Av\u202eoid"), 10)]:
+        [e] = load(write(tmp_path, bad)).diagnostics
+        assert e.severity == "error" and (e.span.line, e.span.column) == (bad.splitlines().index(
+            next(x for x in bad.splitlines() if x.startswith("module "))) + 1, col), e.message
+    r = run_pfc("check", path)
+    assert r.returncode == 0 and "warning: invisible bidirectional control characters U+202E" in r.stderr
+    assert run_pfc("check", "--strict", path).returncode == 1

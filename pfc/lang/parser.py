@@ -17,7 +17,7 @@ from lark import Lark, Token, Transformer, Tree, v_args
 from lark.exceptions import UnexpectedCharacters, UnexpectedInput, UnexpectedToken, VisitError
 
 from .. import model as m
-from ..diagnostics import ERROR, Diagnostic
+from ..diagnostics import ERROR, WARNING, Diagnostic
 
 TOP_LEVEL = ("import", "const", "robot", "sensor", "group", "module", "mode",
              "arbiter", "subsumption", "table", "mission", "assert")
@@ -59,6 +59,7 @@ def parse_text(text: str, path: str) -> tuple[m.SpecFile | None, list[Diagnostic
             work = _blank(work, resume)
     if diagnostics:
         return None, diagnostics, []
+    warnings = [_bidi_warning(path, text, match) for match in _BIDI.finditer(text)]
     deep, long = _too_deep(tree)
     if deep is not None:
         return None, [Diagnostic(ERROR, f"this is nested more than {MAX_DEPTH} levels deep", _node_span(path, deep),
@@ -70,7 +71,22 @@ def parse_text(text: str, path: str) -> tuple[m.SpecFile | None, list[Diagnostic
         items = _Build(path).transform(tree)
     except VisitError as e:       # a bug in _Build, never the user's input: say so plainly
         raise RuntimeError(f"internal error building the model of {path}: {e.orig_exc!r}") from e
-    return m.SpecFile(path=path, items=tuple(items)), [], comments
+    return m.SpecFile(path=path, items=tuple(items)), warnings, comments
+
+
+# Characters that reorder how text is displayed ("Trojan Source", CVE-2021-42574). The
+# lexer refuses them in names; in a comment or an import path they are legal but can make
+# the file read differently from how pfc reads it.
+_BIDI = re.compile("[\u061c\u200e\u200f\u202a-\u202e\u2066-\u2069]+")
+
+
+def _bidi_warning(path: str, text: str, match: re.Match) -> Diagnostic:
+    line = text.count("\n", 0, match.start()) + 1
+    col = match.start() - (text.rfind("\n", 0, match.start()) + 1) + 1
+    names = ", ".join(f"U+{ord(c):04X}" for c in match.group())
+    return Diagnostic(WARNING, f"invisible bidirectional control character{'s' * (len(match.group()) > 1)} {names}",
+                      m.Span(path, line, col, line, col + len(match.group())),
+                      "it can make this line display in another order than pfc reads it; delete it")
 
 
 def _too_deep(tree: Tree) -> tuple[Tree | None, Token | None]:
