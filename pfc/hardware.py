@@ -18,20 +18,34 @@ BAUDS = (1200, 2400, 4800, 9600, 19200, 38400, 57600, 115200, 230400, 460800, 92
 
 def _port(r: Reader, node, where) -> dict | None:
     keys = r.mapping(node, where, {"port": True, "baud": True, "frame": False})
-    if keys is None or "port" not in keys or "baud" not in keys:
-        return None                       # reported by mapping()
-    port = keys["port"]
-    if not isinstance(port, yaml.ScalarNode) or not str(port.value).strip():
-        r.error(port, where + ".port", "expected a device path or a pyserial URL")
-    baud = r.integer(keys["baud"], where + ".baud")
-    if baud is not None and baud not in BAUDS:
-        r.error(keys["baud"], where + ".baud", f"{baud} is not a standard baud rate",
-                "e.g. 9600, 38400 or 115200")
-    out = {"port": str(getattr(port, "value", "")), "baud": baud}
+    if keys is None:
+        return None                       # reported by mapping(), as a missing key is
+    out = {}
+    if "port" in keys:
+        port = keys["port"]
+        if not isinstance(port, yaml.ScalarNode) or not str(port.value).strip():
+            r.error(port, where + ".port", "expected a device path or a pyserial URL")
+        out["port"] = str(getattr(port, "value", ""))
+    if "baud" in keys:
+        baud = out["baud"] = r.integer(keys["baud"], where + ".baud")
+        if baud is not None and baud not in BAUDS:
+            r.error(keys["baud"], where + ".baud", f"{baud} is not a standard baud rate",
+                    "e.g. 9600, 38400 or 115200")
     if "frame" in keys:
         names = r.sequence(keys["frame"], where + ".frame", min_len=1) or []
-        out["frame"] = [str(n.value) for n in names if isinstance(n, yaml.ScalarNode)]
-        out["frame_nodes"] = names
+        out["frame"], out["frame_nodes"], out["frame_node"], first = [], [], keys["frame"], {}
+        for j, n in enumerate(names):
+            if not isinstance(n, yaml.ScalarNode):
+                r.error(n, f"{where}.frame[{j}]", "expected a sensor name")
+                continue
+            name = str(n.value)
+            if name in first:
+                r.error(n, f"{where}.frame[{j}]", f"sensor `{name}` is listed twice",
+                        f"the first is {where}.frame[{first[name]}]")
+                continue
+            first[name] = j
+            out["frame"].append(name)
+            out["frame_nodes"].append(n)
     return out
 
 
@@ -68,18 +82,20 @@ def load_profile(path: str, spec: m.Spec | None = None, text: str | None = None)
         names = [s.name for s in spec.sensors]
         for node, name in zip(sensors["frame_nodes"], sensors["frame"]):
             if name not in names:
-                r.error(node, "sensors.frame", f"the spec has no sensor `{name}`", did_you_mean(name, names))
+                r.error(node, "sensors.frame", f"the spec has no sensor `{name}`",
+                        did_you_mean(name, names) or f"the spec's sensors are {', '.join(names)}")
         for name in names:
             if name not in sensors["frame"]:
-                r.error(top["sensors"], "sensors.frame", f"sensor `{name}` is missing from the frame")
+                r.error(sensors["frame_node"], "sensors.frame", f"sensor `{name}` is missing from the frame")
         for s in spec.sensors:
             if s.kind in ("distance", "compass") and s.name not in calibration:
-                r.error(root, "calibration", f"no calibration for {s.kind} sensor `{s.name}`",
+                r.error(top.get("calibration", root), "calibration", f"no calibration for {s.kind} sensor `{s.name}`",
                         "distance: {a, b, c} with cm = a / (count - b) - c; compass: {scale, offset}")
     if r.out:
         raise YamlError(r.out)
-    sensors.pop("frame_nodes", None)
-    motors.pop("frame_nodes", None)
+    for port in (sensors, motors):
+        port.pop("frame_nodes", None)
+        port.pop("frame_node", None)
     profile.update(sensors=sensors, motors=motors, calibration=calibration)
     return profile
 

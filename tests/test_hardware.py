@@ -1,0 +1,55 @@
+"""`pfc hardware`: a profile's every problem positioned, exit 1; a good one becomes the robot's JSON."""
+
+import json
+
+import pytest
+
+from conftest import ROOT, run_pfc, write
+
+GOOD = (ROOT / "specs/hardware/quadruped.yaml").read_text()
+SPEC = "specs/quadruped.pf"
+
+BAD = [
+    (GOOD.replace("/dev/ttyS1\n  baud: 38400", "/dev/ttyS1\n  baud: fast"), 9, 9,
+     "sensors.baud: expected a whole number, not `fast`"),
+    (GOOD.replace("port: /dev/ttyS2", 'port: ""'), 12, 9, "motors.port: expected a device path or a pyserial URL"),
+    (GOOD.replace("/dev/ttyS2\n  baud: 38400", "/dev/ttyS2\n  baud: 12345"), 13, 9,
+     "motors.baud: 12345 is not a standard baud rate"),
+    (GOOD.replace("period_ms: 200", "period_ms: -5"), 5, 12, "period_ms: must be positive, not -5"),
+    (GOOD.replace("watchdog_ms: 600", "watchdog_ms: .nan"), 6, 14, "watchdog_ms: `.nan` is not a finite number"),
+    (GOOD.replace("watchdog_ms: 600", "watchdog: 600"), 6, 1, "unknown key `watchdog`"),
+    (GOOD.replace("frame: [dist, heading, ir]", "frame: [dist, heading, ir, dist]"), 10, 30,
+     "sensors.frame[3]: sensor `dist` is listed twice"),
+    (GOOD.replace("frame: [dist, heading, ir]", "frame: [dist, headng, ir]"), 10, 17,
+     "sensors.frame: the spec has no sensor `headng`"),
+    (GOOD.replace("frame: [dist, heading, ir]", "frame: [dist, ir]"), 10, 10,
+     "sensors.frame: sensor `heading` is missing from the frame"),
+    (GOOD.replace("dist: {a: 2034, b: 50, c: 4.5}", "dist: {a: 2034, b: 50}"), 16, 9, "calibration.dist: missing key `c`"),
+    (GOOD.replace("heading: {scale: 45, offset: 0}", "ir: {scale: 1}"), 18, 7,
+     "calibration.ir: landmark receivers send IDs and beams: nothing to calibrate"),
+    (GOOD.replace("motors:\n  port: /dev/ttyS2\n  baud: 38400\n", ""), 4, 1, "missing key `motors`"),
+    ("sensors: [1, 2]\nmotors: {port: x, baud: 9600}\n", 1, 10, "sensors: expected a mapping of keys to values"),
+    ("sensors: {port: x, baud: 9600\n", 2, 1, "not valid YAML"),
+    ("", 1, 1, "the hardware profile file is empty"),
+]
+
+
+@pytest.mark.parametrize("text, line, col, message", BAD, ids=[m.split(":")[0] + str(i) for i, (*_, m) in enumerate(BAD)])
+def test_bad_profiles_get_positioned_errors(tmp_path, text, line, col, message):
+    path = write(tmp_path, text, "hw.yaml")
+    r = run_pfc("hardware", path, "--spec", SPEC)
+    assert r.returncode == 1 and "Traceback" not in r.stderr
+    assert f"{path}:{line}:{col}: error: {message}" in r.stderr, r.stderr
+
+
+def test_a_good_profile_becomes_the_json_the_robot_reads(tmp_path):
+    out = tmp_path / "hw.json"
+    r = run_pfc("hardware", "specs/hardware/quadruped.yaml", "--spec", SPEC, "-o", str(out))
+    assert r.returncode == 0, r.stderr
+    profile = json.loads(out.read_text())
+    assert profile["sensors"] == {"port": "/dev/ttyS1", "baud": 38400, "frame": ["dist", "heading", "ir"]}
+    assert profile["motors"] == {"port": "/dev/ttyS2", "baud": 38400}
+    assert profile["calibration"]["dist"] == {"a": 2034, "b": 50, "c": 4.5}
+    assert (profile["period_ms"], profile["watchdog_ms"]) == (200, 600)
+    from pfc.runtime.drivers import load_profile
+    assert load_profile(str(out)) == profile          # what the robot's run loop accepts
