@@ -95,6 +95,11 @@ class Robot:
     commands: tuple[Command, ...]
     span: Span | None = _span()
     lines: tuple[tuple[str, int], ...] = field(default=(), compare=False, repr=False)
+    spans: tuple[tuple[str, Span | None], ...] = field(default=(), compare=False, repr=False)
+
+    def where(self, part: str) -> Span | None:
+        """The span of one of the robot's entries (`potential`, `stride`, ...), else the robot's."""
+        return dict(self.spans).get(part) or self.span
 
 
 # ---------------------------------------------------------------- sensors

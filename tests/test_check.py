@@ -217,3 +217,18 @@ def test_mode_machine_trap(tmp_path):
     assert (line, msg) == (line_of(text, "mode Rest"), "mode `Rest` of the event modes has no way back to `Run`")
     text = edit("mode Rest {", "mode Rest final {", text)
     assert diagnose(tmp_path, text) == []
+
+
+@pytest.mark.parametrize("old, new, message", [
+    ("potential -10 .. 10", "potential 10 .. -10", "potential range 10 .. -10 must include negative and positive values"),
+    ("stride 1 .. 4 start 2 2", "stride 4 .. 1 start 2 2", "stride levels 4 .. 1 are empty"),
+    ("stride 1 .. 4 start 2 2", "stride 1 .. 4 start 2 9", "the start right stride 9 is outside 1 .. 4"),
+    ("period 100 ms", "period 0 ms", "the control period must be positive, not 0"),
+    ("directions { F 0, L 90, B 180, R 270 }", "directions { F 10, L 90, B 180, R 270 }",
+     "no direction has angle 0 (the front)"),
+])
+def test_a_robot_entry_error_points_at_the_entry(tmp_path, old, new, message):
+    text = MINI.replace(old, new)
+    [(sev, line, col, msg, _)] = [d for d in diagnose(tmp_path, text) if d[0] == "error"]
+    assert msg == message
+    assert (line, col) == (text.splitlines().index("    " + new) + 1, 5)

@@ -92,18 +92,19 @@ class _Checker:
                     self.error(f"directions `{angles[a]}` and `{d.name}` have the same angle {a}", d.span)
                 angles.setdefault(a, d.name)
         if len(r.directions) < 2:
-            self.error("a robot needs at least 2 directions", r.span)
+            self.error("a robot needs at least 2 directions", r.where("directions"))
         elif 0 not in angles:
-            self.error("no direction has angle 0 (the front)", r.span,
+            self.error("no direction has angle 0 (the front)", r.where("directions"),
                        "selection breaks ties towards the front, so one direction must be at 0")
         if r.potential is None:
             self.error("the robot declares no `potential` range", r.span, "e.g. `potential -10 .. 10`")
         else:
-            lo, hi = (self.val(x, r.span) for x in r.potential)
+            where = r.where("potential")
+            lo, hi = (self.val(x, where) for x in r.potential)
             if lo is not None and hi is not None:
                 if not lo < 0 < hi:
                     self.error(f"potential range {lo} .. {hi} must include negative and positive values",
-                               r.span, "negative values forbid a direction; the paper uses -10 .. 10")
+                               where, "negative values forbid a direction; the paper uses -10 .. 10")
                 else:
                     self.lo, self.hi = lo, hi
         self.strides(r)
@@ -126,29 +127,31 @@ class _Checker:
                 sides.add(e.side)
                 self.val(e.amount, e.span)
         if r.period is not None:
-            p = self.val(r.period[0], r.span)
+            where = r.where("period")
+            p = self.val(r.period[0], where)
             if r.period[1] not in ("ms", "s"):
-                self.error(f"unknown period unit `{r.period[1]}`", r.span, "write `ms` or `s`")
+                self.error(f"unknown period unit `{r.period[1]}`", where, "write `ms` or `s`")
             elif p is not None and p <= 0:
-                self.error(f"the control period must be positive, not {p}", r.span)
+                self.error(f"the control period must be positive, not {p}", where)
 
     def strides(self, r: m.Robot):
         if r.stride is None:
             self.error("the robot declares no `stride` levels", r.span, "e.g. `stride 1 .. 10 start 5 5`")
             return
-        lo, hi = (self.val(x, r.span) for x in r.stride)
-        start = [self.val(x, r.span) for x in r.stride_start]
+        where = r.where("stride")
+        lo, hi = (self.val(x, where) for x in r.stride)
+        start = [self.val(x, where) for x in r.stride_start]
         if lo is None or hi is None:
             return
         if not lo < hi:
-            self.error(f"stride levels {lo} .. {hi} are empty", r.span)
+            self.error(f"stride levels {lo} .. {hi} are empty", where)
             return
         if hi - lo > MAX_STRIDE_LEVELS:
-            self.error(f"{hi - lo + 1} stride levels are too many (at most {MAX_STRIDE_LEVELS + 1})", r.span)
+            self.error(f"{hi - lo + 1} stride levels are too many (at most {MAX_STRIDE_LEVELS + 1})", where)
             return
         for side, s in zip(("left", "right"), start):
             if s is not None and not lo <= s <= hi:
-                self.error(f"the start {side} stride {s} is outside {lo} .. {hi}", r.span)
+                self.error(f"the start {side} stride {s} is outside {lo} .. {hi}", where)
         if not r.stride_classes:
             self.error("the robot declares no `stride_diff` classes", r.span,
                        "Table 1 needs the 5 classes of the stride difference")

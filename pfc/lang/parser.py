@@ -327,7 +327,7 @@ class _Build(Transformer):
     # robot frame
     def robot(self, meta, c):
         parts = {k: v for k, v, _ in c[1:] if k != "command"}
-        lines = tuple((k, line) for k, _, line in c[1:] if k != "command")
+        spans = tuple((k, span) for k, _, span in c[1:] if k != "command")
         return m.Robot(
             name=str(c[0]),
             directions=parts.get("directions", ()),
@@ -338,26 +338,27 @@ class _Build(Transformer):
             stride_classes=parts.get("stride_diff", ()),
             commands=tuple(v for k, v, _ in c[1:] if k == "command"),
             span=self._span(meta),
-            lines=lines,
+            lines=tuple((k, span.line) for k, span in spans if span is not None),
+            spans=spans,
         )
 
     def directions(self, meta, c):
-        return ("directions", tuple(c), meta.line)
+        return ("directions", tuple(c), self._span(meta))
 
     def direction(self, meta, c):
         return m.Direction(str(c[0]), c[1], self._span(meta))
 
     def potential(self, meta, c):
-        return ("potential", (c[0], c[1]), meta.line)
+        return ("potential", (c[0], c[1]), self._span(meta))
 
     def stride(self, meta, c):
-        return ("stride", ((c[0], c[1]), (c[2], c[3])), meta.line)
+        return ("stride", ((c[0], c[1]), (c[2], c[3])), self._span(meta))
 
     def period(self, meta, c):
-        return ("period", (c[0], str(c[1])), meta.line)
+        return ("period", (c[0], str(c[1])), self._span(meta))
 
     def stride_diff(self, meta, c):
-        return ("stride_diff", tuple(c), meta.line)
+        return ("stride_diff", tuple(c), self._span(meta))
 
     def stride_class(self, meta, c):
         return m.StrideClass(str(c[0]), c[1], self._span(meta))
