@@ -101,6 +101,10 @@ BAD_WORLDS = [
     ("size: " + "[" * 5000 + "]" * 5000 + "\n", 1, 1, "nested too deeply to read"),
     ("size: [100, 1" + "0" * 5000 + "]\nlandmarks: []\nstart: {at: [50, 50]}\n", 1, 13,
      "size: expected a number, not `1000000"),
+    ("size: [200, 900]\nlandmarks: []\nstart: {at: [500, 50]}\n", 3, 13,
+     "start.at: 500, 50 is outside the world (0 .. 200 x 0 .. 900)"),
+    ("size: [200, 900]\nlandmarks: [{id: 1, at: [10, 10]}, {id: 2, at: [300, -1]}]\nstart: {at: [50, 50]}\n", 2, 48,
+     "landmarks[1].at: 300, -1 is outside the world"),
 ]
 
 

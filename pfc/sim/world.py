@@ -102,7 +102,7 @@ def load_world(path: str, text: str | None = None) -> World:
                 if all(pts):
                     obstacles.append(tuple(pts))
 
-    landmarks, ids = [], {}
+    landmarks, ids, at_nodes = [], {}, {}
     for i, lm in enumerate(r.sequence(top["landmarks"], "landmarks") or [] if "landmarks" in top else []):
         where = f"landmarks[{i}]"
         keys = r.mapping(lm, where, {"id": True, "at": True, "wide_radius": False, "short_radius": False})
@@ -121,16 +121,26 @@ def load_world(path: str, text: str | None = None) -> World:
             r.error(lm, where, f"short_radius {short:g} must be smaller than wide_radius {wide:g}")
             continue
         ids[id_] = i
+        at_nodes[id_] = keys["at"]
         landmarks.append(Landmark(id_, at, wide, short))
 
-    start, heading = None, 0.0
+    start, heading, start_node = None, 0.0, None
     if "start" in top:
         keys = r.mapping(top["start"], "start", {"at": True, "heading": False})
         if keys and "at" in keys:
+            start_node = keys["at"]
             start = r.point(keys["at"], "start.at")
             heading = r.number(keys["heading"], "start.heading") if "heading" in keys else 0.0
 
     mission = _mission(r, top["mission"], "mission", ids) if "mission" in top else {}
+
+    if size and start and not (0 <= start[0] <= size[0] and 0 <= start[1] <= size[1]):
+        r.error(start_node, "start.at", f"{start[0]:g}, {start[1]:g} is outside the world "
+                f"(0 .. {size[0]:g} x 0 .. {size[1]:g})")
+    for lm in landmarks if size else ():
+        if not (0 <= lm.at[0] <= size[0] and 0 <= lm.at[1] <= size[1]):
+            r.error(at_nodes[lm.id], f"landmarks[{ids[lm.id]}].at", f"{lm.at[0]:g}, {lm.at[1]:g} is outside the world "
+                    f"(0 .. {size[0]:g} x 0 .. {size[1]:g})")
 
     world = None
     if size and start and not r.out:
