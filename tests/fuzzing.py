@@ -255,7 +255,35 @@ class Judge:
         loaded = load(path)
         if loaded.spec is None or any(d.is_error for d in loaded.diagnostics):
             return loaded.diagnostics
-        return loaded.diagnostics + check_spec(loaded.spec, self.exhaustive)
+        found = loaded.diagnostics + check_spec(loaded.spec, self.exhaustive)
+        if not any(d.is_error for d in found):
+            self.drive(loaded.spec)
+        return found
+
+    def drive(self, spec, ticks=30):
+        """A spec pfc accepts compiles, and its controller takes random valid readings: any
+        exception is a finding."""
+        from pfc.codegen import load_tables
+        from pfc.codegen.lower import lower
+        from pfc.runtime.engine import Engine
+
+        t = load_tables(lower(spec))
+        rng = random.Random(len(t.SENSORS))
+        try:
+            controller = type("Fuzzed", (Engine,), {"TABLES": t})({"route": [1, 2], "bearings": {"1-2": 90}})
+            for _ in range(ticks):
+                readings = {}
+                for name, kind, count, _, _ in t.SENSORS:
+                    if kind == "distance":
+                        readings[name] = [rng.choice([0, 5.5, 20, 45, 80, 300]) for _ in range(count)]
+                    elif kind == "compass":
+                        readings[name] = rng.randrange(360)
+                    else:
+                        readings[name] = [rng.choice([None, {"beam": "wide", "id": 1}, {"beam": "short", "id": 2}])
+                                          for _ in range(count)]
+                controller.step(readings).to_dict()
+        except Exception as e:
+            raise Finding(f"the compiled controller of an accepted spec raised:\n{traceback.format_exc()}") from e
 
     def world(self, path):
         from pfc.sim.world import WorldError, load_world

@@ -65,6 +65,13 @@ def test_the_judge_catches_what_it_must(tmp_path, monkeypatch):
         while True:
             pass
 
+    # an accepted spec whose compiled controller raises on a valid reading
+    from pfc.runtime.engine import Engine
+    spec = (fuzzing.SPECS / "wheeled.pf").read_bytes()
+    assert judge("spec", "wheeled.pf", spec) == "accepted"
+    monkeypatch.setattr(Engine, "step", lambda self, readings: 1 / 0)
+    with pytest.raises(Finding, match="the compiled controller of an accepted spec raised"):
+        judge("spec", "wheeled.pf", spec)
     for fault, expected in [(escapes, "KeyError escaped"), (outside, "999:1 is outside the file"),
                             (unpositioned, "a diagnostic with no position"), (hangs, "still judging after")]:
         monkeypatch.setattr(judge, "world", fault)
