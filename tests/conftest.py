@@ -100,3 +100,12 @@ def run_pfc(*args, cwd=None, input=None):
 @pytest.fixture
 def mini():
     return MINI
+
+
+def pytest_terminal_summary(terminalreporter):
+    """How many inputs the fuzz tests tried, in every test run's output (tests/fuzzing.py)."""
+    import fuzzing
+    if fuzzing.TRIED:
+        total = sum(fuzzing.TRIED.values())
+        terminalreporter.write_line(f"fuzzing: {total:,} inputs tried: " + ", ".join(
+            f"{kind} {verdict} {n:,}" for (kind, verdict), n in sorted(fuzzing.TRIED.items())))

@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 SPECS = ROOT / "specs"
 HANG_SECONDS = 60          # one input judged for longer than this is a hang
+TRIED: Counter = Counter()  # (kind, verdict) -> inputs judged in this process, for the test summary
 
 
 # ---------------------------------------------------------------- the corpus
@@ -216,6 +217,15 @@ class Judge:
 
     def diagnose(self, kind: str, name: str, data: bytes, timeout: float = HANG_SECONDS) -> list:
         """The diagnostics pfc gives for the input, each checked; raises Finding."""
+        try:
+            diagnostics = self._diagnose(kind, name, data, timeout)
+        except Finding:
+            TRIED[(kind, "FINDING")] += 1
+            raise
+        TRIED[(kind, "diagnosed" if any(d.is_error for d in diagnostics) else "accepted")] += 1
+        return diagnostics
+
+    def _diagnose(self, kind, name, data, timeout):
         path = self.folder / "specs" / name
         original = (SPECS / name).read_bytes() if (SPECS / name).exists() else None
         path.write_bytes(data)

@@ -47,6 +47,8 @@ def test_the_judge_catches_what_it_must(tmp_path, monkeypatch):
     from pfc.diagnostics import ERROR, Diagnostic
     from pfc.model import Span
 
+    from collections import Counter
+    monkeypatch.setattr(fuzzing, "TRIED", Counter())      # planted findings stay out of the summary
     judge = Judge(tmp_path)
     world = (fuzzing.SPECS / "worlds/u_trap.yaml").read_bytes()
     assert judge("world", "worlds/u_trap.yaml", world) == "accepted"
