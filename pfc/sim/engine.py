@@ -89,6 +89,7 @@ class Simulation:
         self._command = {name: i for i, name in enumerate(self.t.COMMANDS)}
         self._mounts = [[direction(a) for a in mounts] for mounts in self.t.SENSOR_MOUNTS]
         self._near = (self.x, self.y, None)
+        self._near_radius = self.sight + 1 + 1.5 * MARGIN
         self._clearance(self.nearby())
 
     # ------------------------------------------------------------ sensors
@@ -161,13 +162,14 @@ class Simulation:
         heading = (self.heading - turn) % 360                 # counter-clockwise turn, compass clockwise
         dx, dy = direction(heading)
         x, y = self.x + dx * travel, self.y + dy * travel
-        if footprint_hits(near, self.world.obstacles, x, y, heading, p.footprint, (dx, dy)):
+        w = self.world
+        if footprint_hits(near, w.obstacles, x, y, heading, p.footprint, (dx, dy), w.obstacle_boxes):
             # walls stop the robot, it never passes one; it may still turn where it stands
             if not self.touching:
                 self.collisions += 1
             self.touching = True
             self.min_clear = 0.0    # the step would have touched: clearance reached nothing
-            if not footprint_hits(near, self.world.obstacles, self.x, self.y, heading, p.footprint, (dx, dy)):
+            if not footprint_hits(near, w.obstacles, self.x, self.y, heading, p.footprint, (dx, dy), w.obstacle_boxes):
                 self.heading = heading
             return
         self.touching = False
@@ -186,7 +188,7 @@ class Simulation:
         """Walls within sight, looked up again only once the robot has moved `MARGIN` cm."""
         cx, cy, found = self._near
         if found is None or abs(self.x - cx) > MARGIN or abs(self.y - cy) > MARGIN:
-            found = self.grid.near(self.x, self.y, self.sight + 1 + 1.5 * MARGIN)
+            found = self.grid.near(self.x, self.y, self._near_radius)
             self._near = (self.x, self.y, found)
         return found
 

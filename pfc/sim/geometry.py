@@ -89,14 +89,22 @@ def inside(px: float, py: float, polygon) -> bool:
     return hit
 
 
-def footprint_hits(segments, obstacles, x: float, y: float, heading: float, size, front=None) -> bool:
-    """Does the footprint at this pose touch a segment, or sit inside an obstacle?"""
+def _inside_any(x: float, y: float, obstacles, boxes) -> bool:
+    if not boxes:
+        return any(inside(x, y, ob) for ob in obstacles)
+    return any(x0 <= x <= x1 and y0 <= y <= y1 and inside(x, y, ob)
+               for ob, (x0, y0, x1, y1) in zip(obstacles, boxes))
+
+
+def footprint_hits(segments, obstacles, x: float, y: float, heading: float, size, front=None, boxes=()) -> bool:
+    """Does the footprint at this pose touch a segment, or sit inside an obstacle? `boxes`, the
+    obstacles' bounding boxes if given, spare testing the obstacles far from the centre."""
     reach = math.hypot(*size) / 2               # no segment farther than this from the centre can touch
     close = [s for s in segments
              if min(s[0], s[2]) - reach <= x <= max(s[0], s[2]) + reach
              and min(s[1], s[3]) - reach <= y <= max(s[1], s[3]) + reach]
     if not close:
-        return any(inside(x, y, ob) for ob in obstacles)
+        return _inside_any(x, y, obstacles, boxes)
     box = corners(x, y, heading, size, front)
     edges = list(zip(box, box[1:] + box[:1]))
     for x0, y0, x1, y1 in close:
@@ -105,7 +113,7 @@ def footprint_hits(segments, obstacles, x: float, y: float, heading: float, size
         for a, b in edges:
             if segments_cross(a, b, (x0, y0), (x1, y1)):
                 return True
-    return any(inside(x, y, ob) for ob in obstacles)
+    return _inside_any(x, y, obstacles, boxes)
 
 
 def point_segment(px, py, x0, y0, x1, y1) -> float:

@@ -40,6 +40,8 @@ class World:
     start: tuple[float, float]
     heading: float                                          # compass degrees: 0 = +y, clockwise
     mission: dict = field(default_factory=dict)
+    # each obstacle's bounding box (x0, y0, x1, y1): the footprint check skips most obstacles by it
+    obstacle_boxes: tuple[tuple[float, float, float, float], ...] = field(default=(), compare=False, repr=False)
 
     def landmark(self, id_: int) -> Landmark | None:
         return next((lm for lm in self.landmarks if lm.id == id_), None)
@@ -148,7 +150,8 @@ def load_world(path: str, text: str | None = None) -> World:
                                  "landmarks": [lm.__dict__ for lm in landmarks], "start": start,
                                  "heading": heading, "mission": mission})
         from .geometry import footprint_hits
-        if footprint_hits(world.segments, world.obstacles, start[0], start[1], heading, FOOTPRINT):
+        if footprint_hits(world.segments, world.obstacles, start[0], start[1], heading, FOOTPRINT,
+                          boxes=world.obstacle_boxes):
             r.error(top["start"], "start", f"the robot's {FOOTPRINT[0]:g} x {FOOTPRINT[1]:g} cm footprint at "
                     f"{start[0]:g}, {start[1]:g} overlaps a wall or an obstacle")
     if r.out:
@@ -177,7 +180,9 @@ def world_from_dict(data: dict) -> World:
         segments += _edges(ob, closed=True)
     return World(data["name"], size, tuple(segments), walls, obstacles,
                  tuple(Landmark(lm["id"], tuple(lm["at"]), lm["wide_radius"], lm["short_radius"])
-                       for lm in data["landmarks"]), tuple(data["start"]), data["heading"], data.get("mission", {}))
+                       for lm in data["landmarks"]), tuple(data["start"]), data["heading"], data.get("mission", {}),
+                 tuple((min(x for x, _ in ob), min(y for _, y in ob), max(x for x, _ in ob), max(y for _, y in ob))
+                       for ob in obstacles))
 
 
 def _edges(points, closed: bool):
