@@ -298,13 +298,13 @@ def compare(spec, world_path, mission, seeds, jobs, max_time, as_json, plot):
     world = _load_world(world_path, mission)
     package = compiled_controller(loaded.spec, loaded.sources)
     if as_json:
-        results = batch.compare(package, world_path, seeds, jobs, max_time)
+        results = batch.compare(package, world, seeds, jobs, max_time)
     else:
         from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
         with Progress("[progress.description]{task.description}", BarColumn(), MofNCompleteColumn(),
                       TimeElapsedColumn(), transient=True) as bar:
             task = bar.add_task(f"{world.name}: 2 arbiters x {seeds} seeds", total=2 * seeds)
-            results = batch.compare(package, world_path, seeds, jobs, max_time,
+            results = batch.compare(package, world, seeds, jobs, max_time,
                                     progress=lambda: bar.advance(task))
     summary = batch.summarise(results)
     if plot:

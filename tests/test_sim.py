@@ -203,6 +203,16 @@ def test_a_mission_file_replaces_the_worlds_mission(tmp_path):
     other = run_pfc(*base, "--mission", str(direct))
     assert other.returncode == 0 and json.loads(other.stdout).keys() == json.loads(plain.stdout).keys()
     assert other.stdout != plain.stdout       # one leg straight to the last landmark: another run
+    # pfc compare flies the mission file's route too, in every worker
+    runs = {}
+    for mission in (None, str(direct)):
+        args = ["compare", "specs/quadruped.pf", "--world", "specs/worlds/t_junction.yaml", "--seeds", "1",
+                "--jobs", "2", "--max-time", "60", "--json"] + (["--mission", mission] if mission else [])
+        r = run_pfc(*args)
+        assert r.returncode == 0, r.stderr
+        runs[mission] = json.loads(r.stdout)
+    assert len(runs[None]["runs"]) == len(runs[str(direct)]["runs"]) == 2
+    assert runs[None]["runs"] != runs[str(direct)]["runs"]
 
 
 @pytest.mark.parametrize("text, line, col, message", [

@@ -14,24 +14,24 @@ ARBITERS = ("potential", "subsumption")
 
 
 def _one(args):
-    package_root, package_name, world_path, seed, arbiter, max_time = args
+    package_root, package_name, world, seed, arbiter, max_time = args
     import importlib
     import sys
 
     from .engine import run
-    from .world import load_world
 
     if package_root not in sys.path:
         sys.path.insert(0, package_root)
     package = importlib.import_module(package_name)
-    metrics, trail = run(package, load_world(world_path), seed=seed, arbiter=arbiter, max_time=max_time)
+    metrics, trail = run(package, world, seed=seed, arbiter=arbiter, max_time=max_time)
     return metrics, trail
 
 
-def compare(package, world_path: str, seeds: int, jobs: int = 1, max_time: float = 300.0, progress=None):
-    """[(metrics, trail)] for every (arbiter, seed), in a fixed order whatever the job count."""
+def compare(package, world, seeds: int, jobs: int = 1, max_time: float = 300.0, progress=None):
+    """[(metrics, trail)] for every (arbiter, seed), in a fixed order whatever the job count.
+    The world goes to the workers as it is (its mission possibly replaced by --mission)."""
     root = os.path.dirname(package.__path__[0])
-    work = [(root, package.__name__, world_path, seed, arbiter, max_time)
+    work = [(root, package.__name__, world, seed, arbiter, max_time)
             for arbiter in ARBITERS for seed in range(seeds)]
     results = []
     if jobs <= 1:
