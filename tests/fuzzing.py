@@ -56,7 +56,8 @@ def _trace(folder: pathlib.Path) -> bytes:
 UNICODE = ["\u202e", "\u2066", "\u200b", "\ufeff", "\u0000", "\u00a0", "\u2028", "\u0301", "е", "Ｆ", "😀",
            "\\", "\"", "'", "\n", "\r", "\t", "{", "}", "[", "]", ":", "#", "-", "..", "__import__"]
 NUMBERS = [b"0", b"-1", b"99999999999999999999999999999999", b"-99999999999999999999999999999999",
-           b"1e309", b"-1e309", b".nan", b".inf", b"NaN", b"Infinity", b"1.5", b"0x10", b"1_000"]
+           b"1e309", b"-1e309", b".nan", b".inf", b"NaN", b"Infinity", b"1.5", b"0x10", b"1_000", b"017",
+           b"1:30", b"5e-324", b"9" * 400, b"9" * 5000]
 TOKEN = re.compile(rb"\w+|\s+|.", re.S)
 
 
@@ -323,10 +324,16 @@ class Judge:
 
     def trace(self, path):
         from pfc.sim.trace import TraceError, read_trace
+        from pfc.sim.view import TraceSource, View
         try:
-            read_trace(path)
+            header, frames = read_trace(path)
         except TraceError as e:
             return [e.diagnostic]
+        # an accepted trace must also play: every frame drawn, as `pfc replay` would
+        view = View(_Screen(30, 110), TraceSource(header, frames[:50]), "fuzz")
+        view.layout()
+        while view.src.step() is not None:
+            view.draw()
         return []
 
     def paper(self):
@@ -334,6 +341,29 @@ class Judge:
             from pfc.lang.loader import load
             self._spec = load(str(SPECS / "quadruped.pf")).spec
         return self._spec
+
+
+class _Screen:
+    """A curses window's few methods the view calls, as strict as curses about what it is given."""
+
+    def __init__(self, rows, cols):
+        self.rows, self.cols = rows, cols
+
+    def getmaxyx(self):
+        return self.rows, self.cols
+
+    def addstr(self, row, col, text, attr=0):
+        import curses
+        if "\0" in text:
+            raise ValueError("embedded null character")       # what curses raises
+        if not (0 <= row < self.rows and 0 <= col < self.cols) or col + len(text) > self.cols:
+            raise curses.error("addwstr() returned ERR")
+
+    def erase(self):
+        pass
+
+    def refresh(self):
+        pass
 
 
 @dataclass

@@ -121,6 +121,11 @@ def test_replay_of_a_damaged_trace_says_where_before_drawing(tmp_path):
         ([json.dumps({**header, "world": {**header["world"], "size": [200, -5]}})] + lines[1:], 1,
          "the trace header: `world.size[1]` must be positive, not -5"),
         (lines[:3] + ["[1, 2]"], 4, "this tick: the line must be a JSON object, not [1, 2]"),
+        # found in review: each of these passed the checks and then crashed the view
+        (lines[:2] + [json.dumps({**tick, "decision": {**tick["decision"], "mode": "a\u0000b"}})], 3,
+         "this tick: `decision.mode` holds a control character"),
+        (lines[:2] + [json.dumps({**tick, "time_s": 10 ** 400})], 3, "this tick: `time_s` is too large"),
+        ([json.dumps({**header, "period_s": 5e-324})] + lines[1:], 1, "`period_s` must be 0.001 .. 60 s"),
     ]
     for body, line, message in cases:
         trace.write_text("\n".join(body) + "\n")

@@ -25,9 +25,15 @@ class _Bad(Exception):
     """A field that does not have the shape `pfc sim --trace` writes."""
 
 
+LARGEST = 1e9       # cm, s or degrees: anything larger is no trace pfc wrote
+
+
 def _number(value, where, positive=False):
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or \
+            (isinstance(value, float) and not math.isfinite(value)):
         raise _Bad(f"`{where}` must be a finite number, not {_show(value)}")
+    if abs(value) > LARGEST:
+        raise _Bad(f"`{where}` is too large: {_show(value)}")
     if positive and value <= 0:
         raise _Bad(f"`{where}` must be positive, not {_show(value)}")
     return value
@@ -44,6 +50,8 @@ def _text(value, where, optional=False):
         return value
     if not isinstance(value, str):
         raise _Bad(f"`{where}` must be a string, not {_show(value)}")
+    if not value.isprintable():
+        raise _Bad(f"`{where}` holds a control character: {_show(value)}")
     return value
 
 
@@ -78,8 +86,8 @@ def _header(h: dict) -> None:
     _dict(h, "", ("pfc_trace", "world"))
     if h["pfc_trace"] != 1:
         raise _Bad(f"trace format {_show(h['pfc_trace'])}; this pfc reads format 1")
-    if "period_s" in h:
-        _number(h["period_s"], "period_s", positive=True)
+    if "period_s" in h and not 0.001 <= _number(h["period_s"], "period_s", positive=True) <= 60:
+        raise _Bad(f"`period_s` must be 0.001 .. 60 s, not {_show(h['period_s'])}")
     w = _dict(h["world"], "world", ("name", "size", "walls", "obstacles", "landmarks", "start", "heading"))
     _text(w["name"], "world.name")
     _point(w["size"], "world.size")

@@ -116,15 +116,16 @@ class View:
                     x, y = (col + 0.5) * s, (self.map_rows - row - 0.5) * 2 * s
                     if inside(x, y, ob):
                         grid[(row, col)] = "▒"
+        most = 4 * (self.map_rows + self.map_cols)      # points enough for any curve across the map
         for lm in world.landmarks:
             for radius, mark in ((lm.wide_radius, "·"), (lm.short_radius, "o")):
-                steps = max(12, int(2 * math.pi * radius / s))
+                steps = min(most, max(12, int(2 * math.pi * radius / s)))
                 for i in range(steps):
                     a = 2 * math.pi * i / steps
                     grid.setdefault(self.cell(lm.at[0] + radius * math.cos(a), lm.at[1] + radius * math.sin(a)), mark)
             grid[self.cell(*lm.at)] = str(lm.id)[-1]
         for x0, y0, x1, y1 in world.segments:
-            steps = max(1, int(math.hypot(x1 - x0, y1 - y0) / (s / 2)))
+            steps = min(most, max(1, int(math.hypot(x1 - x0, y1 - y0) / (s / 2))))
             for i in range(steps + 1):
                 grid[self.cell(x0 + (x1 - x0) * i / steps, y0 + (y1 - y0) * i / steps)] = "#"
         top, right = self.cell(0, world.size[1])[0], self.cell(world.size[0], 0)[1]
@@ -135,8 +136,9 @@ class View:
     def put(self, row, col, text, attr=0):
         rows, cols = self.size
         if 0 <= row < rows and 0 <= col < cols:
+            text = "".join(c if c.isprintable() else "?" for c in text[: max(0, cols - col - 1)])
             try:
-                self.scr.addstr(row, col, text[: max(0, cols - col - 1)], attr)
+                self.scr.addstr(row, col, text, attr)
             except curses.error:
                 pass
 

@@ -12,13 +12,25 @@ from dataclasses import dataclass, field, replace
 import yaml
 
 from ..diagnostics import did_you_mean
-from ..yamlfile import Reader as _Reader
+from ..yamlfile import Reader
 from ..yamlfile import YamlError as WorldError
 from ..yamlfile import compose
 
 DEFAULT_WIDE_RADIUS = 150.0     # cm: a landmark's wide beam on the floor (Fig. 1, ours)
 DEFAULT_SHORT_RADIUS = 20.0     # cm: the narrow beam straight down
 FOOTPRINT = (23.0, 30.0)        # cm: the robot's width and length (sec. 2.3)
+MAX_EXTENT = 100_000.0          # cm: no number in a world file is larger (1 km)
+
+
+class _Reader(Reader):
+    """Numbers bounded: a world of 10^12 cm would take the simulator's grid forever to build."""
+
+    def number(self, node, where, positive=False):
+        value = super().number(node, where, positive)
+        if value is not None and abs(value) > MAX_EXTENT:
+            self.error(node, where, f"{value:g} is too large: a world is at most {MAX_EXTENT:,.0f} cm across")
+            return None
+        return value
 
 
 @dataclass(frozen=True)
