@@ -155,6 +155,16 @@ def test_too_many_combinations_even_module_by_module_is_said_not_hidden(tmp_path
     assert "12 modules" in d.message and stats.per_module
 
 
+def test_a_mode_guard_over_many_module_states_is_bounded_too(tmp_path):
+    """Found in review: a guard reading 14 modules' states made the fallback try 3^14 of them."""
+    guard = " and ".join(f"M{i} in Blocked" for i in range(14))
+    text = synthetic(14).replace("mode Run initial {\n    on ", "mode Rest {\n    on M0\n    -> Run when M0 in Clear\n}\n"
+                                 "mode Run initial {\n    -> Rest when " + guard + "\n    on ")
+    spec, (diagnostics, stats) = verified(tmp_path, text)
+    [d] = diagnostics
+    assert d.message.startswith("the exhaustive checks stopped after 300,000 guard evaluations") and stats.per_module
+
+
 @pytest.mark.parametrize("variant", BROKEN)
 def test_module_by_module_proves_what_the_joint_search_proves(tmp_path, variant):
     """The coarser reachability, forced on the paper's spec and its broken variants."""
@@ -162,7 +172,7 @@ def test_module_by_module_proves_what_the_joint_search_proves(tmp_path, variant)
 
     old, new = variant
     spec = load(write(tmp_path, PAPER.replace(old, new, 1))).spec
-    joint = [d.message for d in verify(spec)[0]]
+    joint = [(d.message, d.notes[-1:]) for d in verify(spec)[0]]
     coarse = _Verifier(spec)
     joint_search = coarse.reachable
 
@@ -172,7 +182,8 @@ def test_module_by_module_proves_what_the_joint_search_proves(tmp_path, variant)
         return joint_search(per_module=True)
 
     coarse.reachable = too_big
-    assert [d.message for d in coarse.run()] == joint and coarse.stats.per_module
+    # the same verdicts, and each counterexample as confirmed on the compiled controller
+    assert [(d.message, d.notes[-1:]) for d in coarse.run()] == joint and coarse.stats.per_module
 
 
 @pytest.mark.parametrize("variant", BROKEN)

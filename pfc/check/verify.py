@@ -6,6 +6,11 @@ falls in, so every situation a module can meet is in a finite product. The check
 compiled guard and vector functions (`pfc.codegen.load_tables`) and the runtime's ⊕ and
 selection, so they judge what the robot runs.
 
+0. **One level per class.** Generated code reads a distance level only by comparing it with
+   a constant (`lower._Lower.test` records each comparison), so levels of an element that
+   agree on every comparison made of it behave alike everywhere: one of them stands for all
+   (`level_choices`). Landmark levels are all tried, since they also pick the receiver that
+   names the landmark.
 1. **Per module, per state**, every reading of the module's own sensors is tried:
    transitions of equal priority whose guards hold together are reported with a witness
    reading, and a state declared `complete` must leave on every reading.
@@ -13,7 +18,10 @@ selection, so they judge what the robot runs.
    events pending) from the initial configuration. It over-approximates: any guard that
    some reading can make true or false may go either way, `for N ticks` and `after N ticks`
    may or may not have elapsed, and a goal event may end a leg, end the mission, or not
-   match. Every configuration the robot can really be in is therefore visited.
+   match. Every configuration the robot can really be in is therefore visited. When the
+   modules' states combine into too many configurations, each module is taken apart instead:
+   it may be in any state its own transitions reach, beside any state of the others. That
+   over-approximates further, so what it proves still holds.
 3. **Properties** are decided in each reachable configuration at decision time, for every
    combination of the modules' outcomes (their new state and vector for each reading).
    Modules read disjoint sensors in the paper's spec, so each module's outcomes are
@@ -26,7 +34,10 @@ selection, so they judge what the robot runs.
      makes Avoid veto every near direction itself, which proves the collision property
      without combining anything.
    A failed property prints a counterexample: the mode, each module's state, the levels,
-   every vector, F and the selected direction.
+   every vector, F and the selected direction. It is replayed on a fresh compiled controller
+   and marked confirmed or not (the over-approximations may reach situations that cannot arise).
+
+Each search stops after MAX_STEPS with a warning saying what was not verified.
 """
 
 from __future__ import annotations
@@ -56,7 +67,7 @@ class Stats:
         self.counterexamples = []
 
 
-MAX_STEPS = 300_000         # abstract successor expansions, or property combinations, at most
+MAX_STEPS = 300_000         # abstract successor expansions and guard evaluations, or property combinations, at most
 JOINT_STATES = 20_000       # more combinations of module states than this: search module by module
 
 
@@ -209,20 +220,21 @@ class _Verifier:
         key = (g_index, None if states is None else tuple(states[k] for k in sorted(modules)))
         if key not in self.truth_cache:
             fn = getattr(self.t, f"_g{g_index}")
-            if states is None:
-                order = sorted(modules)
-                every = []
-                for chosen in itertools.product(*(self.options[k] for k in order)):
+            order = sorted(modules)
+            seen = set()
+            for chosen in itertools.product(*(self.options[k] for k in order)) if states is None else [None]:
+                full = states
+                if chosen is not None:
                     full = list(self.t.INITIAL_STATES)
                     for k, q in zip(order, chosen):
                         full[k] = q
-                    every.append(full)
-            else:
-                every = [states]
-            seen = set()
-            for lv, _, _ in self.domain(sensors):
-                for full in every:
+                for lv, _, _ in self.domain(sensors):
+                    self.steps += 1
+                    if self.steps > MAX_STEPS:
+                        raise _TooBig("guard evaluations")
                     seen.add(bool(fn(lv, full)))
+                    if len(seen) == 2:
+                        break
                 if len(seen) == 2:
                     break
             self.truth_cache[key] = seen
@@ -464,6 +476,7 @@ class _Verifier:
                 situations = self.reachable()
             except _TooBig:
                 self.stats.per_module = True
+                self.steps = 0
                 situations = self.reachable(per_module=True)
             for i, prop in enumerate(props):
                 found = self.decide(i, prop, situations)
