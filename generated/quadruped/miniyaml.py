@@ -4,8 +4,8 @@
 
 Block mappings by indentation, flow mappings `{a: 1, b: [2, 3]}` and flow lists, `- item`
 block lists whose items are scalars or flow collections, plain and quoted scalars, `#`
-comments. Numbers become int or float, `true`,
-`false` and `null` what they say, anything else a string. Where PyYAML is installed the run
+comments. Plain scalars resolve as YAML 1.1 and PyYAML resolve them (`017` is 15, `1e3` a
+string, `yes` true), anything else is a string. Where PyYAML is installed the run
 loop uses it instead; the tests check that both read pfc's files the same.
 """
 
@@ -13,7 +13,15 @@ from __future__ import annotations
 
 import re
 
-_NUMBER = re.compile(r"^[-+]?(\d+(\.\d*)?|\.\d+)([eE][-+]?\d+)?$")
+# YAML 1.1's plain scalars, as PyYAML resolves them (yaml/resolver.py), so that the robot
+# reads `017`, `0x1f`, `1_000`, `1:30`, `1e3` and `yes` exactly as pfc and PyYAML do
+_INT = re.compile(r"""^(?:[-+]?0b[0-1_]+|[-+]?0[0-7_]+|[-+]?(?:0|[1-9][0-9_]*)|[-+]?0x[0-9a-fA-F_]+
+                    |[-+]?[1-9][0-9_]*(?::[0-5]?[0-9])+)$""", re.X)
+_FLOAT = re.compile(r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+][0-9]+)?|\.[0-9_]+(?:[eE][-+][0-9]+)?
+                    |[-+]?[0-9][0-9_]*(?::[0-5]?[0-9])+\.[0-9_]*|[-+]?\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN))$""", re.X)
+_WORDS = {**dict.fromkeys(["yes", "Yes", "YES", "true", "True", "TRUE", "on", "On", "ON"], True),
+          **dict.fromkeys(["no", "No", "NO", "false", "False", "FALSE", "off", "Off", "OFF"], False),
+          **dict.fromkeys(["null", "Null", "NULL", "~", ""], None)}
 
 
 class YamlSubsetError(ValueError):
@@ -24,9 +32,48 @@ def _scalar(text: str):
     text = text.strip()
     if len(text) >= 2 and text[0] == text[-1] and text[0] in "\"'":
         return text[1:-1]
-    if _NUMBER.match(text):
-        return float(text) if any(c in text for c in ".eE") else int(text)
-    return {"true": True, "false": False, "null": None, "~": None, "": None}.get(text, text)
+    if text in _WORDS:
+        return _WORDS[text]
+    if _INT.match(text):
+        return _sexagesimal(text, int) if ":" in text else _integer(text)
+    if _FLOAT.match(text):
+        return _float(text)
+    return text
+
+
+def _sign(text: str):
+    text = text.replace("_", "")
+    return (-1, text[1:]) if text[0] == "-" else (1, text[1:] if text[0] == "+" else text)
+
+
+def _integer(text: str) -> int:
+    sign, digits = _sign(text)
+    if digits == "0":
+        return 0
+    if digits.startswith("0b"):
+        return sign * int(digits[2:], 2)
+    if digits.startswith("0x"):
+        return sign * int(digits[2:], 16)
+    if digits.startswith("0"):
+        return sign * int(digits, 8)
+    return sign * int(digits)
+
+
+def _float(text: str) -> float:
+    sign, digits = _sign(text)
+    if digits.lower() == ".inf":
+        return sign * float("inf")
+    if digits.lower() == ".nan":
+        return float("nan")
+    return _sexagesimal(text, float) if ":" in digits else sign * float(digits)
+
+
+def _sexagesimal(text: str, kind):
+    sign, digits = _sign(text)
+    value = 0
+    for part in digits.split(":"):
+        value = value * 60 + kind(part)
+    return sign * value
 
 
 def _strip_comment(line: str) -> str:
