@@ -109,13 +109,15 @@ def deploy_local(folder: str, root: str, dry_run: bool = False) -> list[str]:
     package, manifest = verified_package(folder)
     vid = version_id(package, manifest)
     steps = plan(package, manifest, _local_current(root))
-    if dry_run or steps[0].endswith("nothing to do"):
+    if dry_run:
         return steps
     versions = os.path.join(root, "versions")
-    os.makedirs(versions, exist_ok=True)
-    final = os.path.join(versions, vid)
     for leftover in abandoned(versions, "copy") + abandoned(root, "current"):
         remove(leftover)                   # what a deploy killed midway left behind
+    if steps[0].endswith("nothing to do"):
+        return steps
+    os.makedirs(versions, exist_ok=True)
+    final = os.path.join(versions, vid)
     if not os.path.isdir(final):
         tmp = scratch(versions, "copy")
         try:

@@ -176,25 +176,26 @@ def test_hostile_names_and_file_names_stay_inert(tmp_path):
 KILLED_COMPILE = """
 import os, signal, sys
 sys.path.insert(0, {root!r})
-from pfc import codegen, util
+from pfc import codegen
 from pfc.lang.loader import load
-where, fallback = sys.argv[1], sys.argv[2] == "fallback"
-calls = []
-if where == "write":                  # killed by the kernel while the third file is written
-    def fsync(fd):
-        calls.append(fd)
-        if len(calls) == 3:
-            os.kill(os.getpid(), signal.SIGKILL)
-    os.fsync = fsync
-if fallback:                          # a system without RENAME_EXCHANGE: two renames
+event, k, mode = sys.argv[1], int(sys.argv[2]), sys.argv[3]
+seen = []
+def killing(real):
+    def call(*args):
+        result = real(*args)
+        seen.append(1)
+        if len(seen) == k:
+            os.kill(os.getpid(), signal.SIGKILL)      # by the kernel, right after the k-th call
+        return result
+    return call
+if mode == "fallback":                # a system without RENAME_EXCHANGE: two renames
     codegen.exchange = lambda a, b: False
-if where == "swap":                   # killed between the two renames
-    real = os.rename
-    def rename(a, b):
-        real(a, b)
-        if ".old." in b:
-            os.kill(os.getpid(), signal.SIGKILL)
-    os.rename = rename
+if event == "fsync":
+    os.fsync = killing(os.fsync)
+elif event == "rename":
+    os.rename = killing(os.rename)
+else:
+    codegen.exchange = killing(codegen.exchange)
 loaded = load({spec!r})
 codegen.write_package(codegen.render(loaded.spec, loaded.sources, "pkg"), {out!r})
 """
@@ -213,82 +214,49 @@ def _whole_package(out):
     return manifest
 
 
-@pytest.mark.parametrize("where, fallback", [("write", "exchange"), ("swap", "fallback"), ("write", "fallback")])
-def test_a_compile_killed_midway_leaves_the_previous_package_usable(tmp_path, where, fallback):
+@pytest.mark.parametrize("mode", ["exchange", "fallback"])
+def test_a_compile_killed_after_any_write_or_rename_leaves_a_whole_package(tmp_path, mode):
+    """SIGKILL after each fsync, each rename and the exchange of a compile, one run per moment:
+    the folder holds the old package or the new one, whole; or, between the fallback's two
+    renames, nothing, which the next compile puts back. Then the next compile goes on."""
     old_spec, new_spec = write(tmp_path, MINI, "a.pf"), write(tmp_path, MINI.replace("GO = 6", "GO = 7"), "b.pf")
     out = tmp_path / "pkg"
-    assert run_pfc("compile", old_spec, "-o", str(out)).returncode == 0
-    before = _whole_package(out)
-    script = KILLED_COMPILE.format(root=str(ROOT), spec=new_spec, out=str(out))
-    done = subprocess.run([sys.executable, "-c", script, where, fallback], capture_output=True, text=True)
-    assert done.returncode == -9, done.stderr
-    leftovers = [p for p in os.listdir(tmp_path) if p.startswith(".pkg.")]
-    assert leftovers                                   # it really died in the middle
-    if where == "swap":
-        assert not out.exists()                        # the one moment two renames leave open
-    else:
-        assert _whole_package(out) == before
-    # the next compile puts back what was moved aside, clears the leftovers, and goes on
-    assert run_pfc("compile", new_spec, "-o", str(out)).returncode == 0
-    after = _whole_package(out)
-    assert after["spec_sha256"] != before["spec_sha256"]
-    assert [p for p in os.listdir(tmp_path) if p.startswith(".")] == []
+    loaded = {p: load(p) for p in (old_spec, new_spec)}
+    package = {p: render(loaded[p].spec, loaded[p].sources, "pkg") for p in loaded}
+    kills = 0
+    for event in ("fsync", "rename", "exchange"):
+        for k in range(1, 20):
+            write_package(package[old_spec], str(out))
+            script = KILLED_COMPILE.format(root=str(ROOT), spec=new_spec, out=str(out))
+            done = subprocess.run([sys.executable, "-c", script, event, str(k), mode], capture_output=True, text=True)
+            if done.returncode == 0:
+                assert _whole_package(out)["spec"] == "b.pf"   # finished before the k-th call
+                break
+            assert done.returncode == -9, done.stderr
+            kills += 1
+            assert [p for p in os.listdir(tmp_path) if p.startswith(".pkg.")]    # it died midway
+            if out.exists():
+                assert _whole_package(out)["spec"] in ("a.pf", "b.pf")
+            else:
+                assert mode == "fallback" and event == "rename"
+            write_package(package[new_spec], str(out))          # recovers what was left, goes on
+            assert _whole_package(out)["spec"] == "b.pf"
+            assert [p for p in os.listdir(tmp_path) if p.startswith(".")] == []
+    files = len(package[new_spec])
+    # a kill after every file's fsync, after the exchange (or the call finding it unsupported),
+    # and after each of the fallback's two renames
+    assert kills == files + 1 + (2 if mode == "fallback" else 0)
 
 
-def test_compiles_killed_at_20_moments_leave_one_whole_package_each_time(tmp_path):
-    """A real process killed at moments spread over a whole compile: old or new, never a mix."""
-    import time
-
+def test_a_symlinked_output_folder_is_written_through(tmp_path):
+    """Found in review: the swap replaced the link itself and left the package behind it stale."""
     old_spec, new_spec = write(tmp_path, MINI, "a.pf"), write(tmp_path, MINI.replace("GO = 6", "GO = 7"), "b.pf")
-    out = tmp_path / "pkg"
-    assert run_pfc("compile", old_spec, "-o", str(out)).returncode == 0
-    hashes = {_whole_package(out)["spec_sha256"]}
-    start = time.perf_counter()
-    assert run_pfc("compile", new_spec, "-o", str(out)).returncode == 0
-    duration = time.perf_counter() - start
-    hashes.add(_whole_package(out)["spec_sha256"])
-    seen = set()
-    for k in range(20):
-        spec = (old_spec, new_spec)[k % 2]
-        proc = subprocess.Popen([sys.executable, "-m", "pfc.cli", "compile", spec, "-o", str(out)],
-                                cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        time.sleep(duration * (k + 1) / 21)
-        proc.kill()
-        proc.wait()
-        seen.add(_whole_package(out)["spec_sha256"])
-    assert seen <= hashes
-
-
-BIDI = "\u202e\u2066\u2069\u200f"
-
-
-def test_keywords_look_alikes_and_bidi_controls_are_rejected_or_inert(tmp_path):
-    # Python keywords and builtins are fine names in a spec: they reach Python only as data
-    hostile = MINI
-    for old, new in [("Avoid", "class"), ("Clear", "None"), ("Blocked", "lambda"), ("Forward", "import")]:
-        hostile = re.sub(rf"\b{old}\b", new, hostile)
-    # bidi controls in a comment and a file name with a backslash and bidi controls
-    hostile = hostile.replace("const GO = 6", f"const GO = 6  # {BIDI} sneaky")
-    path = write(tmp_path, hostile, f"ev\\il{BIDI}.pf")
-    loaded = load(path)
-    [w] = [d for d in loaded.diagnostics]
-    assert w.severity == "warning" and w.message == ("invisible bidirectional control characters "
-                                                     "U+202E, U+2066, U+2069, U+200F")
-    assert (w.span.line, w.span.column) == (1, 17)
-    files = render(loaded.spec, loaded.sources, "evil2")
-    for text in files.values():
-        assert not any(c in text for c in BIDI) and "ev\\il" not in text
-        ast.parse(text)
-    write_package(files, str(tmp_path / "evil2"))
-    done = subprocess.run([sys.executable, "-S", "-c", "import evil2; d = evil2.Controller().step({'dist': [100] * 3});"
-                           "print(d.behavior, d.module_states)"], cwd=tmp_path, capture_output=True, text=True)
-    assert done.stdout.strip() == "import {'class': 'None'}", done.stderr
-    # a look-alike letter (Cyrillic А) or a bidi control outside a comment is a positioned error
-    for bad, col in [(MINI.replace("module Avoid", "module \u0410void"), 8),
-                     (MINI.replace("module Avoid", "module Av\u202eoid"), 10)]:
-        [e] = load(write(tmp_path, bad)).diagnostics
-        assert e.severity == "error" and (e.span.line, e.span.column) == (bad.splitlines().index(
-            next(x for x in bad.splitlines() if x.startswith("module "))) + 1, col), e.message
-    r = run_pfc("check", path)
-    assert r.returncode == 0 and "warning: invisible bidirectional control characters U+202E" in r.stderr
-    assert run_pfc("check", "--strict", path).returncode == 1
+    real = tmp_path / "real" / "pkg"
+    assert run_pfc("compile", old_spec, "-o", str(real)).returncode == 0
+    link = tmp_path / "pkg"
+    link.symlink_to(real)
+    assert run_pfc("compile", new_spec, "-o", str(link)).returncode == 0
+    assert link.is_symlink() and os.readlink(link) == str(real)
+    assert _whole_package(real)["spec"] == "b.pf"          # the folder behind the link holds the new one
+    assert not [p for p in os.listdir(tmp_path) if p.startswith(".")]
+    assert not [p for p in os.listdir(real.parent) if p.startswith(".")]

@@ -130,17 +130,21 @@ def _recover(out_dir: str) -> None:
     remove its half-written folders."""
     parent, name = os.path.dirname(out_dir), os.path.basename(out_dir)
     for old in abandoned(parent, f"{name}.old"):
-        if not os.path.exists(out_dir):
-            os.rename(old, out_dir)
-        else:
-            remove(old)
+        try:
+            if not os.path.exists(out_dir):
+                os.rename(old, out_dir)
+            else:
+                remove(old)
+        except FileNotFoundError:
+            pass                            # another compile recovered it first
     for new in abandoned(parent, f"{name}.new"):
         remove(new)
 
 
 def write_package(files: dict[str, str], out_dir: str) -> None:
-    """Write the files as `out_dir`, replacing a previous pfc package only once all are written."""
-    out_dir = os.path.abspath(out_dir)
+    """Write the files as `out_dir`, replacing a previous pfc package only once all are written.
+    A symlink is written through: the folder it names is the one replaced."""
+    out_dir = os.path.realpath(out_dir)
     if os.path.exists(out_dir):
         if not os.path.isdir(out_dir):
             raise CompileError(f"{out_dir} exists and is not a folder")
