@@ -93,6 +93,8 @@ def timed(args) -> float:
     done = subprocess.run(PFC + args, cwd=ROOT, capture_output=True, text=True)
     if done.returncode != 0:
         raise SystemExit(done.stderr)
+    if "not verified" in done.stderr:       # a time for checks that gave up would flatter pfc
+        raise SystemExit(f"pfc {' '.join(args)}: the properties were not verified:\n{done.stderr}")
     return time.perf_counter() - start
 
 

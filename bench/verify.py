@@ -2,7 +2,7 @@
 """Time the exhaustive checks on the paper's spec and on wider variants; print the figures.
 
     python bench/verify.py            # the paper's spec, best of 5
-    python bench/verify.py --sweep    # and with 5 .. 9 distance sensors
+    python bench/verify.py --sweep    # and with 5 .. 10 distance sensors
     python bench/verify.py --profile  # and where the time goes (cProfile, top 12 by own time)
     python bench/verify.py --json     # one JSON object, for bench/run_all
 """
