@@ -23,7 +23,7 @@ def _port(r: Reader, node, where) -> dict | None:
     out = {}
     if "port" in keys:
         port = keys["port"]
-        if not isinstance(port, yaml.ScalarNode) or not str(port.value).strip():
+        if not isinstance(port, yaml.ScalarNode) or port.tag != "tag:yaml.org,2002:str" or not port.value.strip():
             r.error(port, where + ".port", "expected a device path or a pyserial URL")
         out["port"] = str(getattr(port, "value", ""))
     if "baud" in keys:
@@ -57,7 +57,12 @@ def load_profile(path: str, spec: m.Spec | None = None, text: str | None = None)
                                "sensors": True, "motors": True, "calibration": False})
     if top is None:
         raise YamlError(r.out)
-    profile = {"name": str(top["name"].value) if "name" in top else path}
+    profile = {"name": path}
+    if "name" in top:
+        if isinstance(top["name"], yaml.ScalarNode) and str(top["name"].value).strip():
+            profile["name"] = str(top["name"].value)
+        else:
+            r.error(top["name"], "name", "expected the robot's name")
     for key in ("period_ms", "watchdog_ms"):
         if key in top:
             profile[key] = r.number(top[key], key, positive=True)

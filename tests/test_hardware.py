@@ -31,6 +31,8 @@ BAD = [
     ("sensors: [1, 2]\nmotors: {port: x, baud: 9600}\n", 1, 10, "sensors: expected a mapping of keys to values"),
     ("sensors: {port: x, baud: 9600\n", 2, 1, "not valid YAML"),
     ("", 1, 1, "the hardware profile file is empty"),
+    (GOOD.replace("port: /dev/ttyS1", "port: 5"), 8, 9, "sensors.port: expected a device path or a pyserial URL"),
+    (GOOD.replace("name: quadruped on L-card+", "name: [1]"), 4, 7, "name: expected the robot's name"),
 ]
 
 

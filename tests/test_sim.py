@@ -105,6 +105,7 @@ BAD_WORLDS = [
      "start.at: 500, 50 is outside the world (0 .. 200 x 0 .. 900)"),
     ("size: [200, 900]\nlandmarks: [{id: 1, at: [10, 10]}, {id: 2, at: [300, -1]}]\nstart: {at: [50, 50]}\n", 2, 48,
      "landmarks[1].at: 300, -1 is outside the world"),
+    ("size: [200, 900]\nlandmarks: []\nstart: {at: [50, 50]}\nname: [1]\n", 4, 7, "name: expected the world's name"),
     ("size: [1.0e+12, 900]\nlandmarks: []\nstart: {at: [50, 50]}\n", 1, 8,
      "size: 1e+12 is too large: a world is at most 100,000 cm across"),
 ]

@@ -67,7 +67,12 @@ def load_world(path: str, text: str | None = None) -> World:
                                "landmarks": True, "start": True, "mission": False})
     if top is None:
         raise WorldError(r.out)
-    name = top["name"].value if "name" in top and isinstance(top["name"], yaml.ScalarNode) else path
+    name = path
+    if "name" in top:
+        if isinstance(top["name"], yaml.ScalarNode) and top["name"].value.strip():
+            name = top["name"].value
+        else:
+            r.error(top["name"], "name", "expected the world's name")
     size = None
     if "size" in top:
         items = r.sequence(top["size"], "size")
