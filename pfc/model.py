@@ -27,6 +27,12 @@ def _span():
     return field(default=None, compare=False, repr=False)
 
 
+def _entry_span(self, part: str) -> Span | None:
+    """The span of one entry of a declaration (a robot's `potential`, a sensor's `at`, ...),
+    else the declaration's own."""
+    return dict(self.spans).get(part) or self.span
+
+
 @dataclass(frozen=True)
 class ConstRef:
     name: str
@@ -96,10 +102,7 @@ class Robot:
     span: Span | None = _span()
     lines: tuple[tuple[str, int], ...] = field(default=(), compare=False, repr=False)
     spans: tuple[tuple[str, Span | None], ...] = field(default=(), compare=False, repr=False)
-
-    def where(self, part: str) -> Span | None:
-        """The span of one of the robot's entries (`potential`, `stride`, ...), else the robot's."""
-        return dict(self.spans).get(part) or self.span
+    where = _entry_span
 
 
 # ---------------------------------------------------------------- sensors
@@ -125,6 +128,8 @@ class Sensor:
     span: Span | None = _span()
     guards_span: Span | None = _span()
     lines: tuple[tuple[str, int], ...] = field(default=(), compare=False, repr=False)
+    spans: tuple[tuple[str, Span | None], ...] = field(default=(), compare=False, repr=False)
+    where = _entry_span
 
 
 LANDMARK_LEVELS = ("none", "wide", "short")

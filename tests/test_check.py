@@ -226,9 +226,11 @@ def test_mode_machine_trap(tmp_path):
     ("period 100 ms", "period 0 ms", "the control period must be positive, not 0"),
     ("directions { F 0, L 90, B 180, R 270 }", "directions { F 10, L 90, B 180, R 270 }",
      "no direction has angle 0 (the front)"),
+    ("at     90  0 -90", "at     90  0", "sensor `dist` has 3 elements but 2 `at` angles"),
+    ("at     90  0 -90", "at     90  0 -900", "mounting angle -900 of `dist` is outside -359 .. 359"),
+    ("levels { near < 20, mid < 40, far }", "levels { far }", "distance sensor `dist` needs at least 2 levels"),
 ])
-def test_a_robot_entry_error_points_at_the_entry(tmp_path, old, new, message):
+def test_a_robot_or_sensor_entry_error_points_at_the_entry(tmp_path, old, new, message):
     text = MINI.replace(old, new)
-    [(sev, line, col, msg, _)] = [d for d in diagnose(tmp_path, text) if d[0] == "error"]
-    assert msg == message
-    assert (line, col) == (text.splitlines().index("    " + new) + 1, 5)
+    [(sev, line, col, msg, _)] = [d for d in diagnose(tmp_path, text) if d[3] == message]
+    assert (sev, line, col) == ("error", text.splitlines().index("    " + new) + 1, 5)

@@ -202,11 +202,11 @@ class _Checker:
             self.error(f"sensor `{s.name}` has {count} elements; 1 .. {MAX_ELEMENTS} are allowed", s.span)
             return
         if len(s.mounts) != count:
-            self.error(f"sensor `{s.name}` has {count} elements but {len(s.mounts)} `at` angles", s.span)
+            self.error(f"sensor `{s.name}` has {count} elements but {len(s.mounts)} `at` angles", s.where("mount"))
         for a in s.mounts:
-            v = self.val(a, s.span)
+            v = self.val(a, s.where("mount"))
             if v is not None and not -360 < v < 360:
-                self.error(f"mounting angle {v} of `{s.name}` is outside -359 .. 359", s.span)
+                self.error(f"mounting angle {v} of `{s.name}` is outside -359 .. 359", s.where("mount"))
         if len(s.guards) != count:
             self.error(f"sensor `{s.name}` has {count} elements but {len(s.guards)} guarded directions",
                        s.guards_span or s.span)
@@ -218,7 +218,7 @@ class _Checker:
                            s.levels[0].span)
             return
         if len(s.levels) < 2:
-            self.error(f"distance sensor `{s.name}` needs at least 2 levels", s.span,
+            self.error(f"distance sensor `{s.name}` needs at least 2 levels", s.where("levels"),
                        "e.g. `levels { danger < 15, near < 30, mid < 50, far }`")
             return
         last = None
@@ -241,9 +241,9 @@ class _Checker:
                 self.error(f"level thresholds must increase: {t} after {last}", lv.span)
             last = t if t is not None else last
         if s.range is not None:
-            a, b = (self.val(x, s.span) for x in s.range)
+            a, b = (self.val(x, s.where("range")) for x in s.range)
             if a is not None and b is not None and not 0 <= a < b:
-                self.error(f"sensor range {a} .. {b} is empty or negative", s.span)
+                self.error(f"sensor range {a} .. {b} is empty or negative", s.where("range"))
 
     # ------------------------------------------------------------ selections and guards
     def resolve(self, sel: m.Select) -> m.Sensor | None:

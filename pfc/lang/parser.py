@@ -411,7 +411,7 @@ class _Build(Transformer):
         name, kind, rest = str(c[0]), c[1], c[2:]
         count = unit = None
         body: dict = {}
-        lines: tuple = ()
+        spans: tuple = ()
         for x in rest:
             if isinstance(x, tuple) and x[0] == "count":
                 count = x[1]
@@ -419,11 +419,11 @@ class _Build(Transformer):
                 unit = str(x)
             elif isinstance(x, list):
                 body = {k: v for k, v, _ in x}
-                lines = tuple((k, line) for k, _, line in x)
+                spans = tuple((k, span) for k, _, span in x)
         guards, guards_span = body.get("guards", ((), None))
         return m.Sensor(name, kind, count, unit, body.get("mount", ()), guards,
                         body.get("levels", ()), body.get("range"), body.get("resolution"),
-                        self._span(meta), guards_span, lines)
+                        self._span(meta), guards_span, tuple((k, span.line) for k, span in spans if span), spans)
 
     def count(self, meta, c):
         return ("count", c[0])
@@ -432,22 +432,22 @@ class _Build(Transformer):
         return list(c)
 
     def mount(self, meta, c):
-        return ("mount", tuple(c), meta.line)
+        return ("mount", tuple(c), self._span(meta))
 
     def guards(self, meta, c):
-        return ("guards", (tuple(str(t) for t in c), self._span(meta)), meta.line)
+        return ("guards", (tuple(str(t) for t in c), self._span(meta)), self._span(meta))
 
     def levels(self, meta, c):
-        return ("levels", tuple(c), meta.line)
+        return ("levels", tuple(c), self._span(meta))
 
     def level(self, meta, c):
         return m.Level(str(c[0]), c[1] if len(c) > 1 else None, self._span(meta))
 
     def range_(self, meta, c):
-        return ("range", (c[0], c[1]), meta.line)
+        return ("range", (c[0], c[1]), self._span(meta))
 
     def resolution(self, meta, c):
-        return ("resolution", c[0], meta.line)
+        return ("resolution", c[0], self._span(meta))
 
     def group(self, meta, c):
         return m.Group(str(c[0]), c[1], self._span(meta))
