@@ -120,6 +120,18 @@ def _short(text) -> str:
     return text if len(text) <= 40 else text[:37] + "..."
 
 
+class _NoAliases(yaml.SafeLoader):
+    """Refuses `*alias`: pfc's files never need one, the robot's reader has none, and a few
+    lines of nested aliases can stand for millions of points."""
+
+    def compose_node(self, parent, index):
+        if self.check_event(yaml.AliasEvent):
+            event = self.peek_event()
+            raise yaml.composer.ComposerError(None, None, f"an alias (*{event.anchor}) is not allowed here; "
+                                              "write the value out", event.start_mark)
+        return super().compose_node(parent, index)
+
+
 def compose(path: str, text: str | None, what: str):
     """The root node of a YAML file; raises YamlError for an unreadable, broken or empty file."""
     if text is None:
@@ -127,7 +139,7 @@ def compose(path: str, text: str | None, what: str):
         if problem is not None:
             raise YamlError([problem])
     try:
-        root = yaml.compose(text, Loader=yaml.SafeLoader)
+        root = yaml.compose(text, Loader=_NoAliases)
     except RecursionError:
         raise YamlError([Diagnostic(ERROR, "nested too deeply to read", Span(path, 1, 1, 1, 2),
                                     f"a {what} file needs only a few levels")]) from None

@@ -106,6 +106,9 @@ BAD_WORLDS = [
     ("size: [200, 900]\nlandmarks: [{id: 1, at: [10, 10]}, {id: 2, at: [300, -1]}]\nstart: {at: [50, 50]}\n", 2, 48,
      "landmarks[1].at: 300, -1 is outside the world"),
     ("size: [200, 900]\nlandmarks: []\nstart: {at: [50, 50]}\nname: [1]\n", 4, 7, "name: expected the world's name"),
+    # three lines of nested aliases would stand for a million wall points
+    ("p: &p [1, 2]\nl: &l [*p, *p, *p]\nsize: [200, 900]\nwalls: [*l, *l]\nlandmarks: []\nstart: {at: [50, 50]}\n", 2, 8,
+     "not valid YAML: an alias (*p) is not allowed here"),
     ("size: [1.0e+12, 900]\nlandmarks: []\nstart: {at: [50, 50]}\n", 1, 8,
      "size: 1e+12 is too large: a world is at most 100,000 cm across"),
 ]
