@@ -41,7 +41,11 @@ def cast_all(segments, x: float, y: float, rays, max_range: float) -> list[float
     """For each ray (dx, dy) from (x, y), the distance to the first segment it meets, or
     `max_range` when none is nearer; one pass over the segments serves every ray."""
     best = [max_range] * len(rays)
+    r = max_range
     for x0, y0, x1, y1 in segments:
+        if (x0 - x > r and x1 - x > r) or (x - x0 > r and x - x1 > r) or \
+                (y0 - y > r and y1 - y > r) or (y - y0 > r and y - y1 > r):
+            continue                    # wholly out of reach along an axis: no ray can meet it sooner
         ex, ey = x1 - x0, y1 - y0
         qx, qy = x0 - x, y0 - y
         qe = qx * ey - qy * ex
