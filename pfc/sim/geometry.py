@@ -104,9 +104,10 @@ def footprint_hits(segments, obstacles, x: float, y: float, heading: float, size
     """Does the footprint at this pose touch a segment, or sit inside an obstacle? `boxes`, the
     obstacles' bounding boxes if given, spare testing the obstacles far from the centre."""
     reach = math.hypot(*size) / 2               # no segment farther than this from the centre can touch
-    close = [s for s in segments
-             if min(s[0], s[2]) - reach <= x <= max(s[0], s[2]) + reach
-             and min(s[1], s[3]) - reach <= y <= max(s[1], s[3]) + reach]
+    lo_x, hi_x, lo_y, hi_y = x - reach, x + reach, y - reach, y + reach
+    close = [s for s in segments       # bounding box within reach (comparisons: min() and max() cost more)
+             if not ((s[0] > hi_x and s[2] > hi_x) or (s[0] < lo_x and s[2] < lo_x)
+                     or (s[1] > hi_y and s[3] > hi_y) or (s[1] < lo_y and s[3] < lo_y))]
     if not close:
         return _inside_any(x, y, obstacles, boxes)
     box = corners(x, y, heading, size, front)
