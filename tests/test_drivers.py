@@ -170,3 +170,26 @@ def test_yaml_profile_and_mission_on_a_robot_with_only_pyserial(robot, tmp_path)
     assert done.returncode == 0, done.stderr
     decided = [t for t in read_log(log) if "decision" in t]
     assert len(decided) > 30 and decided[0]["decision"]["mode"] == "Blindness"
+
+
+@pytest.mark.parametrize("site", ["with PyYAML", "without PyYAML"])
+def test_a_broken_mission_or_profile_on_the_robot_names_its_line(robot, tmp_path, site):
+    """Found by writing bad files of our own: broken JSON fell through to PyYAML, whose error escaped."""
+    import os
+    env = dict(os.environ)
+    flags = []
+    if site == "without PyYAML":
+        only = tmp_path / "site"
+        only.mkdir()
+        import serial
+        os.symlink(serial.__path__[0], only / "serial")
+        env, flags = {"PATH": os.environ["PATH"], "PYTHONPATH": str(only)}, ["-S"]
+    cases = [("--mission", "m.json", '{"route": [1, 2\n'), ("--mission", "m.yaml", "route: [1, 2\n"),
+             ("--hardware", "h.yaml", "sensors: {port: x, baud: 9600\n")]
+    for option, name, text in cases:
+        path = tmp_path / name
+        path.write_text(text)
+        done = subprocess.run([sys.executable, *flags, "-m", "quadruped_opposite", option, str(path)],
+                              cwd=robot, env=env, capture_output=True, text=True, timeout=60, stdin=subprocess.DEVNULL)
+        assert done.returncode == 2 and "Traceback" not in done.stderr, done.stderr
+        assert f"error: {path}: line " in done.stderr, done.stderr     # PyYAML says line 2, miniyaml line 1

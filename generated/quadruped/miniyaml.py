@@ -132,17 +132,25 @@ def loads(text: str):
     return value
 
 
+def _value(text: str, number: int):
+    """A flow value on line `number`, its errors naming the line."""
+    try:
+        return _flow(text)[0]
+    except YamlSubsetError as e:
+        raise YamlSubsetError(f"line {number}: {e}") from None
+
+
 def _block(lines, i, indent):
     if i >= len(lines):
         return None, i
     if lines[i][1].startswith("- "):
         out = []
         while i < len(lines) and lines[i][0] == indent and lines[i][1].startswith("- "):
-            out.append(_flow(lines[i][1][2:])[0])
+            out.append(_value(lines[i][1][2:], lines[i][2]))
             i += 1
         return out, i
     if lines[i][1][0] in "[{":
-        return _flow(lines[i][1])[0], i + 1
+        return _value(lines[i][1], lines[i][2]), i + 1
     out = {}
     while i < len(lines) and lines[i][0] == indent:
         col, text, number = lines[i]
@@ -151,7 +159,7 @@ def _block(lines, i, indent):
         key, _, rest = text.partition(":")
         i += 1
         if rest.strip():
-            out[_scalar(key)] = _flow(rest.strip())[0]
+            out[_scalar(key)] = _value(rest.strip(), number)
         elif i < len(lines) and (lines[i][0] > indent or
                                  (lines[i][0] == indent and lines[i][1].startswith("- "))):
             # a nested block, or a list at the key's own indentation (as PyYAML writes them)

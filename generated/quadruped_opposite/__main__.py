@@ -62,7 +62,7 @@ def run_hardware(ctl, args):
     try:
         profile = load_profile(args.hardware)
     except (OSError, ValueError, RecursionError) as e:
-        print(f"python -m quadruped_opposite: error: {e}", file=sys.stderr)
+        print(f"python -m quadruped_opposite: error: {args.hardware}: {e}", file=sys.stderr)
         return 2
     log = open(args.log, "a", encoding="utf-8") if args.log else None
     loop = RunLoop(ctl, tables, profile, log, args.verbose)

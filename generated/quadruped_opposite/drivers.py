@@ -33,19 +33,24 @@ def load_document(path: str):
     except ImportError:
         from . import miniyaml
         return miniyaml.loads(text)
-    return yaml.safe_load(text)
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError as e:           # neither JSON nor YAML: say where, as pfc would
+        mark = getattr(e, "problem_mark", None)
+        where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark else ""
+        raise ValueError(f"{where}not JSON or YAML: {getattr(e, 'problem', None) or e}") from None
 
 
 def load_profile(path: str) -> dict:
     """A hardware profile, as `pfc hardware` validates it."""
     profile = load_document(path)
     if not isinstance(profile, dict):
-        raise ValueError(f"{path}: a hardware profile is a mapping")
+        raise ValueError("a hardware profile is a mapping")
     for key in ("sensors", "motors"):
         if not isinstance(profile.get(key), dict) or "port" not in profile[key]:
-            raise ValueError(f"{path}: `{key}` needs a `port` (check the profile with `pfc hardware`)")
+            raise ValueError(f"`{key}` needs a `port` (check the profile with `pfc hardware`)")
     if not profile["sensors"].get("frame"):
-        raise ValueError(f"{path}: `sensors.frame` must list the sensors in frame order")
+        raise ValueError("`sensors.frame` must list the sensors in frame order")
     return profile
 
 
