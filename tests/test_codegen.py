@@ -74,12 +74,14 @@ def test_json_lines_loop_runs_without_site_packages(tmp_path):
     mission = tmp_path / "mission.json"
     mission.write_text('{"route": [1, 2], "bearings": {"1-2": 0}}')
     done = subprocess.run([sys.executable, "-S", "-m", "quadruped", "--mission", str(mission)],
-                          cwd=ROOT / "generated", input=line + "not json\n" + line,
+                          cwd=ROOT / "generated", input=line + "not json\n" + "[" * 100_000 + "\n" + line,
                           capture_output=True, text=True, timeout=60)
     assert done.returncode == 0, done.stderr
     out = [json.loads(x) for x in done.stdout.splitlines()]
-    # facing east with the leg bearing north: the target lies to the left
-    assert [(o["direction"], o["behavior"]) for o in out] == [("L", "LeftRotate"), (None, "Stop"), ("L", "LeftRotate")]
+    # facing east with the leg bearing north: the target lies to the left; a bad line, even one
+    # nested 100,000 deep (a RecursionError), says Stop and the loop goes on
+    assert [(o["direction"], o["behavior"]) for o in out] == [("L", "LeftRotate"), (None, "Stop"), (None, "Stop"),
+                                                              ("L", "LeftRotate")]
     assert out[1]["error"].startswith("Expecting value")
     bad = subprocess.run([sys.executable, "-S", "-m", "quadruped", "--mission", str(tmp_path / "none.json")],
                          cwd=ROOT / "generated", input="", capture_output=True, text=True, timeout=60)

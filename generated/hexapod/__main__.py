@@ -46,7 +46,7 @@ def main(argv=None):
             continue
         try:
             out = ctl.step(json.loads(line)).to_dict()
-        except ValueError as e:
+        except (ValueError, RecursionError) as e:     # a bad line stops the robot, never the loop
             out = {"error": str(e), "behavior": "Stop", "direction": None}
         sys.stdout.write(json.dumps(out, sort_keys=True) + "\n")
         sys.stdout.flush()
