@@ -263,6 +263,7 @@ class Judge:
         from pfc.check import check_spec
         from pfc.lang.loader import load
 
+        self.formats(path)
         loaded = load(path)
         if loaded.spec is None or any(d.is_error for d in loaded.diagnostics):
             return loaded.diagnostics
@@ -270,6 +271,30 @@ class Judge:
         if not any(d.is_error for d in found):
             self.drive(loaded.spec)
         return found
+
+    def formats(self, path):
+        """What parses, `pfc fmt` prints as text that parses to the same model, keeps every
+        comment, and prints again unchanged."""
+        from pfc.diagnostics import read_text
+        from pfc.lang.parser import normalise, parse_text
+        from pfc.lang.printer import print_spec
+
+        text, problem = read_text(path, "spec")
+        if problem is not None:
+            return
+        spec_file, _, comments = parse_text(text, path)
+        if spec_file is None:
+            return
+        canonical = print_spec(spec_file, comments, normalise(text))
+        again, errors, kept = parse_text(canonical, path)
+        if again is None or any(d.is_error for d in errors):
+            raise Finding(f"pfc fmt printed text that does not parse: {[d.message for d in errors][:3]}")
+        if again != spec_file:
+            raise Finding("pfc fmt changed the meaning: the reprinted text parses to another model")
+        if [c[2] for c in kept] != [c[2] for c in comments]:
+            raise Finding(f"pfc fmt lost or reordered comments: {len(comments)} before, {len(kept)} after")
+        if print_spec(again, kept, canonical) != canonical:
+            raise Finding("pfc fmt is not idempotent on this input")
 
     def drive(self, spec, ticks=30):
         """A spec pfc accepts compiles, and its controller takes random valid readings: any

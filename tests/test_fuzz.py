@@ -67,10 +67,17 @@ def test_the_judge_catches_what_it_must(tmp_path, monkeypatch):
         while True:
             pass
 
-    # an accepted spec whose compiled controller raises on a valid reading
-    from pfc.runtime.engine import Engine
+    # a printer that loses the last comment
+    from pfc.lang import printer
     spec = (fuzzing.SPECS / "wheeled.pf").read_bytes()
     assert judge("spec", "wheeled.pf", spec) == "accepted"
+    real = printer.print_spec
+    monkeypatch.setattr(printer, "print_spec", lambda f, comments=(), source=None: real(f, comments[:-1], source))
+    with pytest.raises(Finding, match="pfc fmt lost or reordered comments"):
+        judge("spec", "wheeled.pf", spec)
+    monkeypatch.setattr(printer, "print_spec", real)
+    # an accepted spec whose compiled controller raises on a valid reading
+    from pfc.runtime.engine import Engine
     monkeypatch.setattr(Engine, "step", lambda self, readings: 1 / 0)
     with pytest.raises(Finding, match="the compiled controller of an accepted spec raised"):
         judge("spec", "wheeled.pf", spec)
