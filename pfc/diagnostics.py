@@ -80,6 +80,11 @@ def render_all(diagnostics: Iterable[Diagnostic], sources: dict[str, str]) -> st
     return "\n".join(d.render(sources.get(d.span.path) if d.span else None) for d in ordered)
 
 
+def printable(text: str) -> str:
+    """Text fit for a terminal: control and other invisible characters shown as escapes."""
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+
+
 def read_text(path: str, what: str) -> tuple[str | None, Diagnostic | None]:
     """A UTF-8 file's text, or a diagnostic saying why it cannot be read: a bad byte's
     position, no position when the file cannot be opened at all."""
@@ -87,11 +92,13 @@ def read_text(path: str, what: str) -> tuple[str | None, Diagnostic | None]:
         with open(path, "rb") as f:
             data = f.read()
     except FileNotFoundError:
-        return None, Diagnostic(ERROR, f"{path}: no such file", None)
+        return None, Diagnostic(ERROR, f"{printable(path)}: no such file", None)
     except IsADirectoryError:
-        return None, Diagnostic(ERROR, f"{path}: is a directory, not a {what} file", None)
+        return None, Diagnostic(ERROR, f"{printable(path)}: is a directory, not a {what} file", None)
     except OSError as e:
-        return None, Diagnostic(ERROR, f"{path}: cannot read: {e.strerror}", None)
+        return None, Diagnostic(ERROR, f"{printable(path)}: cannot read: {e.strerror}", None)
+    except ValueError:                 # open() refuses a NUL in the name
+        return None, Diagnostic(ERROR, f"{printable(path)}: cannot read: the name holds a NUL byte", None)
     try:
         return data.decode("utf-8"), None
     except UnicodeDecodeError as e:

@@ -234,3 +234,10 @@ def test_a_robot_or_sensor_entry_error_points_at_the_entry(tmp_path, old, new, m
     text = MINI.replace(old, new)
     [(sev, line, col, msg, _)] = [d for d in diagnose(tmp_path, text) if d[3] == message]
     assert (sev, line, col) == ("error", text.splitlines().index("    " + new) + 1, 5)
+
+
+def test_an_import_path_with_a_nul_byte_is_a_diagnostic(tmp_path):
+    """Found by bench/fuzz (seed 777): open() raised ValueError on the NUL."""
+    [(sev, line, col, msg, _)] = diagnose(tmp_path, 'import "common/\x00frame.pf"\n' + MINI)
+    assert (sev, line, col) == ("error", 1, 1)
+    assert msg.startswith("cannot import ") and msg.endswith("common/\\x00frame.pf: cannot read: the name holds a NUL byte")

@@ -11,7 +11,7 @@ import os
 from dataclasses import dataclass, field
 
 from .. import model as m
-from ..diagnostics import ERROR, Diagnostic, read_text
+from ..diagnostics import ERROR, Diagnostic, printable, read_text
 from .parser import normalise, parse_text
 
 
@@ -45,7 +45,7 @@ def _load_file(path: str, loaded: Loaded, files: list[m.SpecFile], stack: list[s
     text, problem = read_text(path, "spec")
     if problem is not None:
         if at is not None:                        # say where it was imported from
-            problem = Diagnostic(ERROR, f"cannot import {path}: {problem.message.split(': ', 1)[-1]}", at)
+            problem = Diagnostic(ERROR, f"cannot import {printable(path)}: {problem.message.split(': ', 1)[-1]}", at)
         loaded.diagnostics.append(problem)
         return
     loaded.sources[path] = normalise(text)     # what the columns of diagnostics count in
