@@ -2,7 +2,7 @@
 
 import pytest
 
-from conftest import EXAMPLES, MINI, diagnose, errors, write
+from conftest import EXAMPLES, MINI, ROOT, diagnose, errors, write
 
 
 def edit(old, new, text=MINI):
@@ -241,3 +241,18 @@ def test_an_import_path_with_a_nul_byte_is_a_diagnostic(tmp_path):
     [(sev, line, col, msg, _)] = diagnose(tmp_path, 'import "common/\x00frame.pf"\n' + MINI)
     assert (sev, line, col) == ("error", 1, 1)
     assert msg.startswith("cannot import ") and msg.endswith("common/\\x00frame.pf: cannot read: the name holds a NUL byte")
+
+
+@pytest.mark.parametrize("resolution, message", [
+    ("stride", "unknown constant `stride`"),
+    ("0", "a resolution of 0 degrees is outside 1 .. 180"),
+    ("-45", "a resolution of -45 degrees is outside 1 .. 180"),
+])
+def test_a_compass_resolution_is_checked(tmp_path, resolution, message):
+    """Found by bench/fuzz (seed 1213): `resolution stride` passed the checks and crashed lowering."""
+    paper = (ROOT / "specs/quadruped.pf").read_text()
+    assert "{ resolution 45 }" in paper
+    text = paper.replace("{ resolution 45 }", "{ resolution " + resolution + " }")
+    [(sev, line, col, msg, _)] = [d for d in diagnose(tmp_path, text) if d[0] == "error"]
+    assert msg == message and line == text.splitlines().index(
+        next(x for x in text.splitlines() if "resolution " + resolution in x)) + 1

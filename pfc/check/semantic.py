@@ -6,6 +6,8 @@ Each message names the element and points at the text that is wrong.
 
 from __future__ import annotations
 
+import dataclasses
+
 from .. import model as m
 from ..diagnostics import ERROR, WARNING, Diagnostic, did_you_mean
 
@@ -67,7 +69,28 @@ class _Checker:
         self.table()
         self.mission()
         self.properties()
+        self.constants()
         return self.out
+
+    def constants(self):
+        """Every constant named anywhere resolves: a safety net under the checks above, which
+        resolve each number where they judge it (a compass `resolution` slipped through once)."""
+        known = {c.name for c in self.spec.consts}
+        reported = {(d.span.line, d.span.column, d.span.path) for d in self.out if d.span}
+        stack = [self.spec]
+        while stack:
+            x = stack.pop()
+            if isinstance(x, m.ConstRef):
+                at = x.span
+                if x.name not in known and (at is None or (at.line, at.column, at.path) not in reported):
+                    self.error(f"unknown constant `{x.name}`", at, did_you_mean(x.name, sorted(known)))
+                    if at is not None:
+                        reported.add((at.line, at.column, at.path))
+            elif isinstance(x, (list, tuple)):
+                stack.extend(reversed(x))
+            elif dataclasses.is_dataclass(x) and not isinstance(x, m.Span):
+                stack.extend(getattr(x, f.name) for f in reversed(dataclasses.fields(x))
+                             if f.name not in ("span", "spans", "lines") and not f.name.endswith("_span"))
 
     # ------------------------------------------------------------ robot
     def robot(self):
@@ -187,6 +210,11 @@ class _Checker:
 
     # ------------------------------------------------------------ sensors
     def sensor(self, s: m.Sensor):
+        if s.resolution is not None:
+            step = self.val(s.resolution, s.where("resolution"))
+            if step is not None and not 1 <= step <= 180:
+                self.error(f"a resolution of {step} degrees is outside 1 .. 180", s.where("resolution"),
+                           "the RDCM-802 compass reads 8 sectors: `resolution 45`")
         count = self.val(s.count, s.span) if s.count is not None else None
         if s.kind == "compass":
             if s.count is not None or s.mounts or s.guards or s.levels:
