@@ -17,12 +17,16 @@ def combine(x: int, y: int) -> int:
 
 
 def combine_all(vectors, size: int) -> tuple[int, ...]:
-    """F(i) = f_1(i) ⊕ f_2(i) ⊕ ...; with no vectors every direction is 0."""
-    out = [0] * size
-    for v in vectors:
-        for i in range(size):
-            out[i] = combine(out[i], v[i])
-    return tuple(out)
+    """F(i) = f_1(i) ⊕ f_2(i) ⊕ ...; with no vectors every direction is 0.
+
+    combine() inlined over zipped tuples: this is the controller's hot path (0 ⊕ y = y, so
+    starting from the first vector changes nothing)."""
+    if not vectors:
+        return (0,) * size
+    out = tuple(vectors[0])
+    for v in vectors[1:]:
+        out = tuple([x + y if x * y >= 0 else (x if x < y else y) for x, y in zip(out, v)])
+    return out
 
 
 def front_order(angles) -> tuple[int, ...]:
