@@ -7,7 +7,7 @@ import pytest
 from pfc import model as m
 from pfc.lang.parser import parse_text
 
-from conftest import EXAMPLES, MINI, diagnose
+from conftest import EXAMPLES, MINI, diagnose, write
 
 
 def parse(text):
@@ -233,3 +233,14 @@ def test_nul_byte_and_non_utf8(tmp_path):
 def test_a_keyword_is_a_name_where_no_keyword_fits():
     # the contextual lexer only looks for keywords where the grammar allows one
     assert parse("const state = 1") == (m.Const("state", 1),)
+
+
+def test_a_keyword_in_the_place_of_a_direction_is_an_error(tmp_path):
+    """Found by bench/fuzz (seed 4242): `... for 10 ticks always 1` parsed, `always` taken as a
+    direction; `pfc fmt` moved the entry where `always` is a keyword and printed text that did
+    not parse."""
+    from pfc.lang.loader import load
+    text = MINI.replace("-> Blocked when dist[1] <= near", "-> Blocked when dist[1] <= near always 1")
+    [d] = load(write(tmp_path, text)).diagnostics
+    line = text.splitlines().index(next(x for x in text.splitlines() if "always 1" in x)) + 1
+    assert d.message == "`always` is a keyword, not a direction" and d.span.line == line

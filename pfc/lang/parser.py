@@ -67,6 +67,10 @@ def parse_text(text: str, path: str) -> tuple[m.SpecFile | None, list[Diagnostic
     if long is not None:
         return None, [Diagnostic(ERROR, f"this number has {len(long.lstrip('+-')):,} digits", _tok_span(path, long),
                                  f"numbers in a spec have at most {MAX_DIGITS} digits")], []
+    keyword = _keyword_direction(tree)
+    if keyword is not None:
+        return None, [Diagnostic(ERROR, f"`{keyword}` is a keyword, not a direction", _tok_span(path, keyword),
+                                 "direction entries are `NAME value`, with a direction the robot declares")], []
     try:
         items = _Build(path).transform(tree)
     except VisitError as e:       # a bug in _Build, never the user's input: say so plainly
@@ -103,6 +107,24 @@ def _too_deep(tree: Tree) -> tuple[Tree | None, Token | None]:
             elif long is None and child.type == "INT" and len(child) > MAX_DIGITS:
                 long = child
     return None, long
+
+
+@functools.lru_cache(maxsize=1)
+def keywords() -> frozenset[str]:
+    """The words the grammar spells out (`always`, `state`, `priority`, ...)."""
+    text = resources.files("pfc.lang").joinpath("pf.lark").read_text(encoding="utf-8")
+    return frozenset(re.findall(r'"([a-z_]+)"', text))
+
+
+def _keyword_direction(tree: Tree) -> Token | None:
+    """A keyword parsed as the direction of a `NAME value` entry, where the grammar let it be a
+    name. In canonical order the entry comes where the keyword is a keyword, so `pfc fmt`
+    could not print it back (found by bench/fuzz: `... for 10 ticks always 1`)."""
+    words = keywords()
+    for node in tree.iter_subtrees():
+        if node.data == "dir_value" and isinstance(node.children[0], Token) and node.children[0] in words:
+            return node.children[0]
+    return None
 
 
 def _node_span(path: str, node: Tree) -> m.Span | None:
