@@ -118,14 +118,15 @@ class _Verifier:
             choices[k] = per
         return choices
 
-    def tried_size(self, k: int) -> int:
-        """(state, reading) pairs `module_outcomes` tries for module k."""
+    def domain_size(self, k: int, reduced: bool = True) -> int:
+        """(state, reading) pairs of module k: those `module_outcomes` tries, or (not reduced)
+        all those they stand for."""
         size = len(self.spec.modules[k].states)
         for j in self.uses[k]:
             s = self.low.sensors[j]
             if s["kind"] == "compass":
                 size *= len(self.low.directions) + 1
-            elif j in self.choices:
+            elif reduced and j in self.choices:
                 for levels in self.choices[j]:
                     size *= len(levels)
             else:
@@ -220,14 +221,8 @@ class _Verifier:
         key = (g_index, None if states is None else tuple(states[k] for k in sorted(modules)))
         if key not in self.truth_cache:
             fn = getattr(self.t, f"_g{g_index}")
-            order = sorted(modules)
             seen = set()
-            for chosen in itertools.product(*(self.options[k] for k in order)) if states is None else [None]:
-                full = states
-                if chosen is not None:
-                    full = list(self.t.INITIAL_STATES)
-                    for k, q in zip(order, chosen):
-                        full[k] = q
+            for full in [states] if states is not None else self.any_states(sorted(modules)):
                 for lv, _, _ in self.domain(sensors):
                     self.steps += 1
                     if self.steps > MAX_STEPS:
@@ -239,6 +234,15 @@ class _Verifier:
                     break
             self.truth_cache[key] = seen
         return self.truth_cache[key]
+
+    def any_states(self, read):
+        """Every combination of the states the modules in `read` may be in (`options`), the
+        others at their initial state: lazily, as a guard may read many modules."""
+        for chosen in itertools.product(*(self.options[k] for k in read)):
+            full = list(self.t.INITIAL_STATES)
+            for k, q in zip(read, chosen):
+                full[k] = q
+            yield full
 
     def mode_chains(self, mode: int, pending: frozenset, states) -> set[int]:
         t, finals = self.t, set()
@@ -455,7 +459,7 @@ class _Verifier:
         props = list(self.spec.properties)
         keys = [self.property_key(p) for p in props]
         self.outcomes, self.projected = {}, {}
-        self.stats.represented = sum(domain_size(self.spec, mod) for mod in self.spec.modules)
+        self.stats.represented = sum(self.domain_size(k, reduced=False) for k in range(len(self.spec.modules)))
         for k, low in enumerate(self.low.modules):
             # a module's outcomes carry the property keys only of the sensors it reads itself
             fns = [rule if sensors & self.uses[k] else None for sensors, rule in keys]
@@ -467,17 +471,9 @@ class _Verifier:
                         merged.setdefault((q, v, key[i]), w)
                     self.projected[(i, k, p)] = list(merged.items())
         self.report_guards()
-        self.steps = 0
         self.options = self.module_options()
         try:
-            try:
-                if math.prod(map(len, self.options)) > JOINT_STATES:
-                    raise _TooBig("joint states")
-                situations = self.reachable()
-            except _TooBig:
-                self.stats.per_module = True
-                self.steps = 0
-                situations = self.reachable(per_module=True)
+            situations = self.situations()
             for i, prop in enumerate(props):
                 found = self.decide(i, prop, situations)
                 if found is not None:
@@ -491,6 +487,18 @@ class _Verifier:
                 "the guard checks of each module above still hold; fewer modules switched on together "
                 "in a mode make the search smaller"))
         return self.out
+
+    def situations(self):
+        """`reachable`, jointly while the modules' states combine into few enough
+        configurations, else module by module."""
+        self.steps = 0
+        if math.prod(map(len, self.options)) <= JOINT_STATES:
+            try:
+                return self.reachable()
+            except _TooBig:
+                self.steps = 0
+        self.stats.per_module = True
+        return self.reachable(per_module=True)
 
     def report_guards(self):
         for (k, p, a, b), chosen in sorted(self.overlaps.items(), key=lambda x: x[0]):
@@ -574,26 +582,13 @@ def replay(tables, low, case, arbiter):
 MAX_READINGS = 2_000_000     # per module, tried: beyond this the exhaustive checks would take minutes
 
 
-def domain_size(spec: m.Spec, module: m.Module) -> int:
-    """(state, reading) pairs of a module over every level of its sensors."""
-    size = 1
-    for name in module.uses:
-        s = spec.sensor(name)
-        if s.kind == "compass":
-            size *= len(spec.direction_names) + 1
-        else:
-            levels = len(s.levels) if s.kind == "distance" else len(m.LANDMARK_LEVELS)
-            size *= levels ** spec.value(s.count)
-    return size * len(module.states)
-
-
 def verify(spec: m.Spec, arbiter: str | None = None) -> tuple[list[Diagnostic], Stats]:
     """Exhaustive guard checks and the spec's properties; see the module docstring."""
     v = _Verifier(spec)
     for k, mod in enumerate(spec.modules):
-        n = v.tried_size(k)
+        n = v.domain_size(k)
         if n > MAX_READINGS:
-            return [Diagnostic(WARNING, f"module `{mod.name}` meets {domain_size(spec, mod):,} combinations of "
+            return [Diagnostic(WARNING, f"module `{mod.name}` meets {v.domain_size(k, reduced=False):,} combinations of "
                                         f"state and sensor levels ({n:,} to try): too many to check "
                                         "exhaustively, so its guards and the spec's properties are not verified",
                                mod.span, "fewer elements or levels per sensor, or guards that compare "
