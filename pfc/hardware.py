@@ -22,10 +22,8 @@ def _port(r: Reader, node, where) -> dict | None:
         return None                       # reported by mapping(), as a missing key is
     out = {}
     if "port" in keys:
-        port = keys["port"]
-        if not isinstance(port, yaml.ScalarNode) or port.tag != "tag:yaml.org,2002:str" or not port.value.strip():
-            r.error(port, where + ".port", "expected a device path or a pyserial URL")
-        out["port"] = str(getattr(port, "value", ""))
+        out["port"] = r.text(keys["port"], where + ".port", "expected a device path or a pyserial URL",
+                             strings_only=True) or ""
     if "baud" in keys:
         baud = out["baud"] = r.integer(keys["baud"], where + ".baud")
         if baud is not None and baud not in BAUDS:
@@ -57,12 +55,7 @@ def load_profile(path: str, spec: m.Spec | None = None, text: str | None = None)
                                "sensors": True, "motors": True, "calibration": False})
     if top is None:
         raise YamlError(r.out)
-    profile = {"name": path}
-    if "name" in top:
-        if isinstance(top["name"], yaml.ScalarNode) and str(top["name"].value).strip():
-            profile["name"] = str(top["name"].value)
-        else:
-            r.error(top["name"], "name", "expected the robot's name")
+    profile = {"name": (r.text(top["name"], "name", "expected the robot's name") if "name" in top else None) or path}
     for key in ("period_ms", "watchdog_ms"):
         if key in top:
             profile[key] = r.number(top[key], key, positive=True)

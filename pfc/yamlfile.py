@@ -55,6 +55,15 @@ class Reader:
                 self.error(node, where, f"missing key `{name}`")
         return found
 
+    def text(self, node, where, expected: str, strings_only: bool = False) -> str | None:
+        """A scalar's text, not blank (with strings_only, a YAML string: `5` is not), or the
+        error `expected`."""
+        if isinstance(node, yaml.ScalarNode) and str(node.value).strip() and \
+                (not strings_only or node.tag == "tag:yaml.org,2002:str"):
+            return str(node.value)
+        self.error(node, where, expected)
+        return None
+
     def number(self, node, where, positive=False) -> float | None:
         if not isinstance(node, yaml.ScalarNode) or node.tag not in (
                 "tag:yaml.org,2002:int", "tag:yaml.org,2002:float"):

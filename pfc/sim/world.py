@@ -67,12 +67,7 @@ def load_world(path: str, text: str | None = None) -> World:
                                "landmarks": True, "start": True, "mission": False})
     if top is None:
         raise WorldError(r.out)
-    name = path
-    if "name" in top:
-        if isinstance(top["name"], yaml.ScalarNode) and top["name"].value.strip():
-            name = top["name"].value
-        else:
-            r.error(top["name"], "name", "expected the world's name")
+    name = (r.text(top["name"], "name", "expected the world's name") if "name" in top else None) or path
     size = None
     if "size" in top:
         items = r.sequence(top["size"], "size")
