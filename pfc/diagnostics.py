@@ -80,6 +80,11 @@ def render_all(diagnostics: Iterable[Diagnostic], sources: dict[str, str]) -> st
     return "\n".join(d.render(sources.get(d.span.path) if d.span else None) for d in ordered)
 
 
+def position(text: str, offset: int) -> tuple[int, int]:
+    """(line, column), both from 1, of a character offset in text."""
+    return text.count("\n", 0, offset) + 1, offset - (text.rfind("\n", 0, offset) + 1) + 1
+
+
 def printable(text: str) -> str:
     """Text fit for a terminal: control and other invisible characters shown as escapes."""
     return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
@@ -103,7 +108,6 @@ def read_text(path: str, what: str) -> tuple[str | None, Diagnostic | None]:
         return data.decode("utf-8"), None
     except UnicodeDecodeError as e:
         before = data[:e.start].decode("utf-8", "replace")
-        line = before.count("\n") + 1
-        col = len(before) - (before.rfind("\n") + 1) + 1
+        line, col = position(before, len(before))
         return None, Diagnostic(ERROR, f"the file is not UTF-8 text (byte 0x{data[e.start]:02x})",
                                 Span(path, line, col, line, col + 1), f"save the {what} as UTF-8")

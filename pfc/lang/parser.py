@@ -17,7 +17,7 @@ from lark import Lark, Token, Transformer, Tree, v_args
 from lark.exceptions import UnexpectedCharacters, UnexpectedInput, UnexpectedToken, VisitError
 
 from .. import model as m
-from ..diagnostics import ERROR, WARNING, Diagnostic
+from ..diagnostics import ERROR, WARNING, Diagnostic, position
 
 TOP_LEVEL = ("import", "const", "robot", "sensor", "group", "module", "mode",
              "arbiter", "subsumption", "table", "mission", "assert")
@@ -60,14 +60,16 @@ def parse_text(text: str, path: str) -> tuple[m.SpecFile | None, list[Diagnostic
     if diagnostics:
         return None, diagnostics, []
     warnings = [_bidi_warning(path, text, match) for match in _BIDI.finditer(text)]
-    deep, long = _too_deep(tree)
+    deep, long, keyword = _too_deep(tree)
     if deep is not None:
         return None, [Diagnostic(ERROR, f"this is nested more than {MAX_DEPTH} levels deep", _node_span(path, deep),
                                  "split the guard, or name its parts with groups")], []
     if long is not None:
         return None, [Diagnostic(ERROR, f"this number has {len(long.lstrip('+-')):,} digits", _tok_span(path, long),
                                  f"numbers in a spec have at most {MAX_DIGITS} digits")], []
-    keyword = _keyword_direction(tree)
+    # a keyword taken for a direction where the grammar let it be a name: in canonical order
+    # the entry would come where it is a keyword, so `pfc fmt` could not print it back
+    # (found by bench/fuzz: `... for 10 ticks always 1`)
     if keyword is not None:
         return None, [Diagnostic(ERROR, f"`{keyword}` is a keyword, not a direction", _tok_span(path, keyword),
                                  "direction entries are `NAME value`, with a direction the robot declares")], []
@@ -85,28 +87,30 @@ _BIDI = re.compile("[\u061c\u200e\u200f\u202a-\u202e\u2066-\u2069]+")
 
 
 def _bidi_warning(path: str, text: str, match: re.Match) -> Diagnostic:
-    line = text.count("\n", 0, match.start()) + 1
-    col = match.start() - (text.rfind("\n", 0, match.start()) + 1) + 1
+    line, col = position(text, match.start())
     names = ", ".join(f"U+{ord(c):04X}" for c in match.group())
     return Diagnostic(WARNING, f"invisible bidirectional control character{'s' * (len(match.group()) > 1)} {names}",
                       m.Span(path, line, col, line, col + len(match.group())),
                       "it can make this line display in another order than pfc reads it; delete it")
 
 
-def _too_deep(tree: Tree) -> tuple[Tree | None, Token | None]:
-    """The first node deeper than MAX_DEPTH, and the first number longer than MAX_DIGITS
-    (Python will not convert it), found without recursion."""
-    stack, long = [(tree, 0)], None
+def _too_deep(tree: Tree) -> tuple[Tree | None, Token | None, Token | None]:
+    """In one walk without recursion: the first node deeper than MAX_DEPTH, the first number
+    longer than MAX_DIGITS (Python will not convert it), and the first keyword parsed as the
+    direction of a `NAME value` entry."""
+    stack, long, keyword, words = [(tree, 0)], None, None, keywords()
     while stack:
         node, depth = stack.pop()
         if depth > MAX_DEPTH:
-            return node, None
+            return node, None, None
+        if keyword is None and node.data == "dir_value" and node.children[0] in words:
+            keyword = node.children[0]
         for child in node.children:
             if isinstance(child, Tree):
                 stack.append((child, depth + 1))
             elif long is None and child.type == "INT" and len(child) > MAX_DIGITS:
                 long = child
-    return None, long
+    return None, long, keyword
 
 
 @functools.lru_cache(maxsize=1)
@@ -114,17 +118,6 @@ def keywords() -> frozenset[str]:
     """The words the grammar spells out (`always`, `state`, `priority`, ...)."""
     text = resources.files("pfc.lang").joinpath("pf.lark").read_text(encoding="utf-8")
     return frozenset(re.findall(r'"([a-z_]+)"', text))
-
-
-def _keyword_direction(tree: Tree) -> Token | None:
-    """A keyword parsed as the direction of a `NAME value` entry, where the grammar let it be a
-    name. In canonical order the entry comes where the keyword is a keyword, so `pfc fmt`
-    could not print it back (found by bench/fuzz: `... for 10 ticks always 1`)."""
-    words = keywords()
-    for node in tree.iter_subtrees():
-        if node.data == "dir_value" and isinstance(node.children[0], Token) and node.children[0] in words:
-            return node.children[0]
-    return None
 
 
 def _node_span(path: str, node: Tree) -> m.Span | None:
@@ -308,9 +301,7 @@ def _unclosed_block(text: str, tok: Token) -> tuple[int, str, int] | None:
 
 def _end_position(text: str) -> tuple[int, int]:
     stripped = text.rstrip()
-    line = stripped.count("\n") + 1
-    col = len(stripped) - (stripped.rfind("\n") + 1) + 1
-    return line, col
+    return position(stripped, len(stripped))
 
 
 # ---------------------------------------------------------------- syntax tree → model
