@@ -85,6 +85,12 @@ def position(text: str, offset: int) -> tuple[int, int]:
     return text.count("\n", 0, offset) + 1, offset - (text.rfind("\n", 0, offset) + 1) + 1
 
 
+def shorten(text, width: int = 40) -> str:
+    """A value quoted in a message, cut to `width` characters."""
+    text = str(text)
+    return text if len(text) <= width else text[:width - 3] + "..."
+
+
 def printable(text: str) -> str:
     """Text fit for a terminal: control and other invisible characters shown as escapes."""
     return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)

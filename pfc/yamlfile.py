@@ -10,7 +10,7 @@ import math
 
 import yaml
 
-from .diagnostics import ERROR, Diagnostic, did_you_mean, read_text
+from .diagnostics import ERROR, Diagnostic, did_you_mean, read_text, shorten
 from .model import Span
 
 
@@ -72,21 +72,21 @@ class Reader:
             return None
         value = _construct(node)
         if value is None:
-            self.error(node, where, f"expected a number, not `{_short(node.value)}`")
+            self.error(node, where, f"expected a number, not `{shorten(node.value)}`")
             return None
         value = float(value)
         if not math.isfinite(value):
-            self.error(node, where, f"`{_short(node.value)}` is not a finite number")
+            self.error(node, where, f"`{shorten(node.value)}` is not a finite number")
             return None
         if positive and value <= 0:
-            self.error(node, where, f"must be positive, not {_short(node.value)}")
+            self.error(node, where, f"must be positive, not {shorten(node.value)}")
             return None
         return value
 
     def integer(self, node, where) -> int | None:
         value = _construct(node) if isinstance(node, yaml.ScalarNode) and node.tag == "tag:yaml.org,2002:int" else None
         if value is None:
-            self.error(node, where, f"expected a whole number, not `{_short(getattr(node, 'value', '...'))}`")
+            self.error(node, where, f"expected a whole number, not `{shorten(getattr(node, 'value', '...'))}`")
         return value
 
     def sequence(self, node, where, min_len=0) -> list | None:
@@ -122,11 +122,6 @@ def _construct(node) -> int | float | None:
     except (ValueError, TypeError, yaml.YAMLError):
         return None
     return value if isinstance(value, (int, float)) and not isinstance(value, bool) else None
-
-
-def _short(text) -> str:
-    text = str(text)
-    return text if len(text) <= 40 else text[:37] + "..."
 
 
 class _NoAliases(yaml.SafeLoader):

@@ -10,7 +10,7 @@ from __future__ import annotations
 import json
 import math
 
-from ..diagnostics import ERROR, Diagnostic, read_text
+from ..diagnostics import ERROR, Diagnostic, read_text, shorten
 from ..model import Span
 from .view import Frame
 
@@ -78,8 +78,7 @@ def _point(value, where):
 
 
 def _show(value) -> str:
-    text = json.dumps(value)
-    return text if len(text) <= 40 else text[:37] + "..."
+    return shorten(json.dumps(value))
 
 
 def _header(h: dict) -> None:
