@@ -44,27 +44,11 @@ HOW_TO_GET = ("python -m venv /tmp/irv && /tmp/irv/bin/pip install ir-sim==2.12.
 
 
 def pfc_figures(seeds: int) -> dict:
-    """Ticks per second of pfc's simulator: all ticks over the sum of each seed's best time."""
-    from pfc.lang.loader import load
-    from pfc.sim.engine import compiled_controller, run
-    from pfc.sim.world import load_world
+    """Ticks per second of pfc's simulator, measured as bench/sim.py measures it."""
+    from sim import ticks_per_second
 
-    loaded = load(os.path.join(ROOT, "specs", "quadruped.pf"))
-    package = compiled_controller(loaded.spec, loaded.sources)
-    world = load_world(os.path.join(ROOT, "specs", "worlds", "paper_corridor.yaml"))
-    total_ticks = total_time = 0.0
-    for seed in range(seeds):
-        best = None
-        for _ in range(RUNS):
-            start = time.perf_counter()
-            metrics, _ = run(package, world, seed=seed, max_time=TICKS * 0.2)
-            elapsed = time.perf_counter() - start
-            best = elapsed if best is None or elapsed < best else best
-        total_ticks += metrics["ticks"]
-        total_time += best
-    rate = total_ticks / total_time
-    return {"pfc_ticks_per_s": rate, "pfc_us_per_tick": 1e6 / rate, "pfc_ticks": int(total_ticks),
-            "pfc_seeds": seeds}
+    rate, ticks = ticks_per_second(seeds, RUNS, TICKS * 0.2)
+    return {"pfc_ticks_per_s": rate, "pfc_us_per_tick": 1e6 / rate, "pfc_ticks": ticks, "pfc_seeds": seeds}
 
 
 # ---------------------------------------------------------------- ir-sim, in its own interpreter

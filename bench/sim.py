@@ -21,6 +21,26 @@ from pfc.sim.engine import compiled_controller, run  # noqa: E402
 from pfc.sim.world import load_world  # noqa: E402
 
 
+def ticks_per_second(seeds: int = 5, runs: int = 3, max_time: float = 600, say=lambda *a: None):
+    """(ticks/s, ticks): the paper's spec on paper_corridor, all ticks over the sum of each
+    seed's best time of `runs`. bench/irsim.py measures pfc's side with this too."""
+    loaded = load(os.path.join(ROOT, "specs", "quadruped.pf"))
+    package = compiled_controller(loaded.spec, loaded.sources)
+    world = load_world(os.path.join(ROOT, "specs", "worlds", "paper_corridor.yaml"))
+    total_ticks = total_time = 0.0
+    for seed in range(seeds):
+        best = None
+        for _ in range(runs):
+            start = time.perf_counter()
+            metrics, _ = run(package, world, seed=seed, max_time=max_time)
+            elapsed = time.perf_counter() - start
+            best = elapsed if best is None or elapsed < best else best
+        total_ticks += metrics["ticks"]
+        total_time += best
+        say(f"seed {seed}: {metrics['ticks']:5d} ticks, {metrics['ticks'] / best:8.0f} ticks/s")
+    return total_ticks / total_time, int(total_ticks)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--compare", action="store_true")
@@ -28,22 +48,8 @@ def main():
     args = ap.parse_args()
     say = (lambda *a: None) if args.json else print
     figures = {}
-    loaded = load(os.path.join(ROOT, "specs", "quadruped.pf"))
-    package = compiled_controller(loaded.spec, loaded.sources)
-    world = load_world(os.path.join(ROOT, "specs", "worlds", "paper_corridor.yaml"))
-    total_ticks = total_time = 0.0
-    for seed in range(5):
-        best = None
-        for _ in range(3):
-            start = time.perf_counter()
-            metrics, _ = run(package, world, seed=seed, max_time=600)
-            elapsed = time.perf_counter() - start
-            best = elapsed if best is None or elapsed < best else best
-        total_ticks += metrics["ticks"]
-        total_time += best
-        say(f"seed {seed}: {metrics['ticks']:5d} ticks, {metrics['ticks'] / best:8.0f} ticks/s")
-    figures["ticks_per_s"] = total_ticks / total_time
-    say(f"paper_corridor, potential arbiter: {total_ticks / total_time:.0f} ticks/s on one core")
+    figures["ticks_per_s"], _ = ticks_per_second(say=say)
+    say(f"paper_corridor, potential arbiter: {figures['ticks_per_s']:.0f} ticks/s on one core")
     if args.compare:
         for jobs in (1, 2):
             start = time.perf_counter()
