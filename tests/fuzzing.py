@@ -9,7 +9,6 @@ finding is reproduced by its seed and index alone.
 
 from __future__ import annotations
 
-import os
 import pathlib
 import random
 import re
@@ -407,40 +406,38 @@ class Tally:
         self.findings += other.findings
 
 
-def run(judge: Judge, files, seed: int, start: int, count: int, progress=None) -> Tally:
-    """Judge inputs start .. start+count-1 of a seed's sequence."""
-    tally = Tally()
+def mutations(files, seed: int, start: int, count: int):
+    """Inputs start .. start+count-1 of a seed's sequence, as (label, kind, name, mutators, bytes)."""
     for index in range(start, start + count):
         kind, name, mutators, data = mutate(seed, index, files)
+        yield f"seed {seed} index {index}", kind, name, mutators, data
+
+
+def cuts(files, step: int = 1, kinds=None):
+    """Every truncation (every `step` bytes) of every file, as `mutations` gives inputs."""
+    for kind, name, data in files:
+        if not kinds or kind in kinds:
+            for cut in range(0, len(data) + 1, step):
+                yield f"{name}[:{cut}]", kind, name, "truncate", data[:cut]
+
+
+def judged(judge: Judge, inputs, before=None, after=None) -> Tally:
+    """Judge each input and count the verdicts. `before(label, kind)` hears of an input before
+    it is judged (bench/fuzz names a crash by it), `after(label, kind, mutators, verdict,
+    message)` after."""
+    tally = Tally()
+    for label, kind, name, mutators, data in inputs:
+        if before:
+            before(label, kind)
+        message = None
         try:
             verdict = judge(kind, name, data)
         except Finding as f:
-            verdict = "FINDING"
-            tally.findings.append((seed, index, str(f)))
+            verdict, message = "FINDING", str(f)
+            tally.findings.append((label, message))
         tally.verdicts[(kind, verdict)] += 1
         for m in mutators.split("+"):
             tally.mutators[m] += 1
-        if progress:
-            progress(index, kind, mutators, verdict)
+        if after:
+            after(label, kind, mutators, verdict, message)
     return tally
-
-
-def truncations(judge: Judge, files, step: int = 1, kinds=None) -> Tally:
-    """Every truncation (every `step` bytes) of every file, each one judged."""
-    tally = Tally()
-    for kind, name, data in files:
-        if kinds and kind not in kinds:
-            continue
-        for cut in range(0, len(data) + 1, step):
-            try:
-                verdict = judge(kind, name, data[:cut])
-            except Finding as f:
-                verdict = "FINDING"
-                tally.findings.append(("truncation", f"{name}[:{cut}]", str(f)))
-            tally.verdicts[(kind, verdict)] += 1
-        tally.mutators["truncate"] += len(range(0, len(data) + 1, step))
-    return tally
-
-
-def environment_ok() -> bool:
-    return hasattr(signal, "setitimer") and os.name == "posix"

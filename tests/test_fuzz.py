@@ -8,7 +8,7 @@ The counts each test tried are printed (`pytest -s`) and recorded in docs/reliab
 import pytest
 
 import fuzzing
-from fuzzing import MUTATORS, Finding, Judge, corpus, run, truncations
+from fuzzing import MUTATORS, Finding, Judge, corpus, cuts, judged, mutations
 
 SEED = 2026
 
@@ -24,7 +24,7 @@ def judge(tmp_path_factory):
 
 
 def test_random_mutations_of_every_file_are_answered(files, judge):
-    tally = run(judge, files, SEED, 0, 700)
+    tally = judged(judge, mutations(files, SEED, 0, 700))
     print(f"\n{tally.inputs} mutated inputs: {dict(tally.verdicts)}")
     assert tally.findings == []
     kinds = {kind for kind, _, _ in files}
@@ -35,8 +35,8 @@ def test_random_mutations_of_every_file_are_answered(files, judge):
 
 def test_every_truncation_of_every_file_is_answered(files, judge):
     # every length of the YAML files, the mission and the trace; every 13th of the specs
-    small = truncations(judge, files, step=1, kinds={"world", "hardware", "mission", "trace"})
-    specs = truncations(judge, files, step=13, kinds={"spec"})
+    small = judged(judge, cuts(files, step=1, kinds={"world", "hardware", "mission", "trace"}))
+    specs = judged(judge, cuts(files, step=13, kinds={"spec"}))
     print(f"\n{small.inputs + specs.inputs} truncations: {dict(small.verdicts) | dict(specs.verdicts)}")
     assert small.findings == [] and specs.findings == []
     assert small.inputs > 10_000 and specs.inputs > 1_500
