@@ -132,8 +132,8 @@ def test_compile_cli_writes_a_package(tmp_path):
     out = tmp_path / "quad"
     r = run_pfc("compile", "specs/quadruped.pf", "-o", str(out))
     assert r.returncode == 0, r.stderr
-    assert sorted(os.listdir(out)) == ["__init__.py", "__main__.py", "drivers.py", "engine.py", "manifest.json",
-                                       "miniyaml.py", "pf.py", "protocol.py", "tables.py"]
+    assert sorted(os.listdir(out)) == ["__init__.py", "__main__.py", "drivers.py", "manifest.json",
+                                       "miniyaml.py", "pf.py", "protocol.py", "step.py", "tables.py", "tick.py"]
     assert [p for p in os.listdir(tmp_path) if p.startswith(".")] == []       # no temporary folders left
 
 

@@ -23,10 +23,10 @@ def package(tmp_path_factory):
 
 def test_the_simulated_robot_runs_the_compiled_package(package):
     # the same files `pfc compile` writes, byte for byte
-    for name in ("engine.py", "pf.py", "tables.py"):
+    for name in ("step.py", "tick.py", "pf.py", "tables.py"):
         generated = (ROOT / "generated" / "quadruped" / name).read_text()
         assert open(package.__path__[0] + "/" + name).read() == generated
-    assert package.Controller.__module__.startswith(package.__name__)
+    assert package.Controller.__module__ == package.__name__ + ".step"     # the specialised code
 
 
 @pytest.mark.parametrize("path", WORLDS, ids=lambda p: p.stem)

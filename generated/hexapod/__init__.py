@@ -9,13 +9,8 @@
 """
 
 from . import tables
-from .engine import Decision, Engine
+from .step import Controller
+from .tick import Decision
 
 API_VERSION = 1
-__all__ = ["API_VERSION", "Controller", "Decision"]
-
-
-class Controller(Engine):
-    """Controller(mission=None, arbiter=None): `arbiter` is "potential" or "subsumption"."""
-
-    TABLES = tables
+__all__ = ["API_VERSION", "Controller", "Decision", "tables"]

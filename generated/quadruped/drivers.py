@@ -314,7 +314,7 @@ def calibrate(profile: dict, tables, fields) -> dict:
                 if not d >= 0:
                     raise FrameError(f"`{name}[{j}]` count {raw} is no distance (calibrated: "
                                      f"{'none' if raw <= cal['b'] else f'{d:.1f} cm'})")
-                values.append(hi + 1 if d > hi else max(d, lo))
+                values.append(float(hi + 1) if d > hi else max(d, float(lo)))   # cm are floats
             out[name] = values
             i += count
         elif kind == "compass":

@@ -25,8 +25,9 @@ from .. import __version__
 from .. import model as m
 from ..util import abandoned, exchange, remove, scratch
 from .lower import lower
+from .specialise import specialise
 
-RUNTIME_FILES = ("drivers.py", "engine.py", "miniyaml.py", "pf.py", "protocol.py")   # copied verbatim into every package
+RUNTIME_FILES = ("drivers.py", "miniyaml.py", "pf.py", "protocol.py", "tick.py")   # copied verbatim into every package
 MANIFEST = "manifest.json"
 
 
@@ -90,6 +91,7 @@ def render(spec: m.Spec, sources: dict[str, str], package: str) -> dict[str, str
         "__init__.py": env.get_template("__init__.py.j2").render(context),
         "__main__.py": env.get_template("__main__.py.j2").render(context),
         "tables.py": env.get_template("tables.py.j2").render(context),
+        "step.py": specialise(low, header),
     }
     for name in RUNTIME_FILES:
         text = resources.files("pfc.runtime").joinpath(name).read_text(encoding="utf-8")
@@ -109,29 +111,55 @@ def load_tables(low):
 
     The checks decide properties with it, so they judge exactly the code the robot runs.
     """
+    return _in_process(low, "tables")
+
+
+def load_controller(low):
+    """The compiled package's own `Controller` class (step.py), in this process: what the
+    differential tests hold to `Engine` over the same tables."""
+    return _in_process(low, "tables", "step").Controller
+
+
+_TEMPLATE_CACHE: dict = {}
+
+
+def _in_process(low, *modules):
+    """Render and import the package's generated modules (the runtime ones are pfc's own), as
+    one package; the last one is returned."""
     import sys
     import types
 
-    from ..runtime import pf
+    from ..runtime import pf, tick
 
-    text = _environment().get_template("tables.py.j2").render(
-        {"L": low, "header": "# compiled in process for pfc's checks", "package": "", "example": ""})
-    name = "_pfc_compiled_%s" % hashlib.sha256(text.encode()).hexdigest()[:16]
+    env = _TEMPLATE_CACHE.get("env")
+    if env is None:
+        env = _TEMPLATE_CACHE["env"] = _environment()
+    header = "# compiled in process by pfc"
+    texts = {"tables": env.get_template("tables.py.j2").render(
+        {"L": low, "header": header, "package": "", "example": ""})}
+    if "step" in modules:
+        texts["step"] = specialise(low, header)
+    name = "_pfc_compiled_%s" % hashlib.sha256("\0".join(texts[x] for x in modules).encode()).hexdigest()[:16]
     package = types.ModuleType(name)
     package.__path__ = []
-    tables = types.ModuleType(name + ".tables")
-    tables.__package__ = name
-    saved = {k: sys.modules.get(k) for k in (name, name + ".pf")}
-    sys.modules[name], sys.modules[name + ".pf"] = package, pf
+    runtime = {name + ".pf": pf, name + ".tick": tick}
+    saved = {k: sys.modules.get(k) for k in (name, *runtime, *(f"{name}.{x}" for x in modules))}
+    sys.modules[name] = package
+    sys.modules.update(runtime)
     try:
-        exec(compile(text, "<compiled tables.py>", "exec"), tables.__dict__)
+        for x in modules:
+            module = types.ModuleType(f"{name}.{x}")
+            module.__package__ = name
+            sys.modules[module.__name__] = module
+            setattr(package, x, module)
+            exec(compile(texts[x], f"<compiled {x}.py>", "exec"), module.__dict__)
     finally:
         for k, v in saved.items():
             if v is None:
                 sys.modules.pop(k, None)
             else:
                 sys.modules[k] = v
-    return tables
+    return module
 
 
 def read_manifest(folder: str):

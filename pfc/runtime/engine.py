@@ -1,7 +1,9 @@
-"""The control tick of the PF method, driven by a compiled spec's tables.
+"""The control tick of the PF method, interpreted from a compiled spec's tables.
 
-A compiled package carries this file unchanged; its `Controller` is `Engine` bound to
-the package's `tables` module. One tick (docs/language.md, "Semantics"):
+This is the tick as docs/language.md defines it, written once for every spec: pfc's
+exhaustive checks confirm counterexamples with it, and the differential tests hold each
+package's own controller (`step.py`, straight-line code specialised for its spec) to it,
+decision for decision. One tick (docs/language.md, "Semantics"):
 
 1. readings → level indices (landmark receivers keep only the current leg's landmark);
 2. the event mode takes its first transition whose event came last tick or whose guard holds,
@@ -17,101 +19,19 @@ Bad readings raise ValueError before any state changes: the run loop then stops 
 
 from __future__ import annotations
 
-import math
-from bisect import bisect_right
-
 from .pf import select, strides_after
+from .tick import NOTHING, ControllerState, classify, decision, compass_degrees, no_reading, receivers
 
 
-_NOTHING = frozenset()
-
-
-class Decision:
-    """One tick's outcome. Vectors stay tuples until asked for as {direction: value}."""
-
-    __slots__ = ("behavior", "direction", "mode", "strides", "events", "tick", "arbiter",
-                 "decider", "_t", "_potentials", "_states", "_vectors")
-
-    def __init__(self, t, behavior, direction, mode, potentials, states, vectors, strides,
-                 events, tick, arbiter, decider):
-        self._t = t
-        self.behavior = behavior
-        self.direction = direction
-        self.mode = mode
-        self._potentials = potentials
-        self._states = states
-        self._vectors = vectors
-        self.strides = strides
-        self.events = events
-        self.tick = tick
-        self.arbiter = arbiter
-        self.decider = decider
-
-    @property
-    def potentials(self) -> dict:
-        return dict(zip(self._t.DIRECTIONS, self._potentials))
-
-    @property
-    def module_states(self) -> dict:
-        t = self._t
-        return {name: t.STATE_NAMES[k][s] for k, (name, s) in enumerate(zip(t.MODULES, self._states))}
-
-    @property
-    def vectors(self) -> dict:
-        t = self._t
-        return {t.MODULES[k]: dict(zip(t.DIRECTIONS, v)) for k, v in self._vectors}
-
-    def to_dict(self) -> dict:
-        return {"tick": self.tick, "behavior": self.behavior, "direction": self.direction,
-                "mode": self.mode, "potentials": self.potentials, "module_states": self.module_states,
-                "vectors": self.vectors, "strides": list(self.strides), "events": list(self.events),
-                "arbiter": self.arbiter, "decider": self.decider}
-
-    def __repr__(self):
-        return f"Decision({self.behavior!r}, direction={self.direction!r}, mode={self.mode!r})"
-
-
-class Engine:
-    TABLES = None          # the compiled package's `tables` module
+class Engine(ControllerState):
+    """The spec's tables, interpreted: slow and plain, the reference for `step.py`."""
 
     def __init__(self, mission=None, arbiter: str | None = None):
-        t = self.TABLES
-        self.t = t
-        arbiter = arbiter or t.DEFAULT_ARBITER
-        if arbiter not in ("potential", "subsumption"):
-            raise ValueError(f"arbiter must be `potential` or `subsumption`, not {arbiter!r}")
-        if arbiter == "subsumption" and not t.LAYERS:
-            raise ValueError("this spec declares no subsumption priority list")
-        self.arbiter = arbiter
-        self.route, self.bearings = _mission(mission)
-        self.leg = 0
-        self.complete = False                           # the final landmark was reached
-        self.mode = t.INITIAL_MODE
-        self.states = list(t.INITIAL_STATES)
-        self.held = [0] * len(t.MODULES)                # ticks in the current state
-        self.counters = [[0] * len(t.TRANSITIONS[k][s]) for k, s in enumerate(self.states)]
-        self.mode_counters = [0] * len(t.MODE_TRANSITIONS[self.mode])
-        self.strides = list(t.STRIDE_START)
-        self.pending = frozenset()                      # event names of the previous tick
-        self.tick = 0
+        super().__init__(mission, arbiter)
+        t = self.t
         self.vectors = t.VECTORS
         self.transitions = t.TRANSITIONS
         self.emits = t.EMITS
-
-    # ------------------------------------------------------------ mission
-    @property
-    def target(self):
-        """The landmark the current leg heads for, or None with no mission (or when done)."""
-        r = self.route
-        if not r or self.complete:
-            return None
-        return r[self.leg + 1] if len(r) > 1 else r[0]
-
-    def leg_bearing(self):
-        r = self.route
-        if len(r) < 2 or self.complete:
-            return None
-        return self.bearings.get(f"{r[self.leg]}-{r[self.leg + 1]}")
 
     # ------------------------------------------------------------ readings
     def _levels(self, readings):
@@ -122,20 +42,18 @@ class Engine:
         lv, ctx = [], [None]
         for k, (name, kind, count, thresholds, order) in enumerate(t.SENSORS):
             if name not in readings:
-                raise ValueError(f"no reading for sensor `{name}`")
+                raise no_reading(name)
             r = readings[name]
             if kind == "distance":
-                lv.append(_classify(name, r, count, thresholds))
+                lv.append(classify(name, r, count, thresholds))
                 ctx.append(None)
             elif kind == "landmark":
-                levels, ids = _receivers(name, r, count, target)
+                levels, ids = receivers(name, r, count, target)
                 lv.append(levels)
                 best = t.strongest(k, levels) if any(levels) else None
                 ctx.append(None if best is None else (t.GUARDED[k][best][0], ids[best]))
             else:
-                if r.__class__ not in _NUMBERS or not _finite(r):
-                    raise ValueError(f"`{name}` must be a compass bearing in degrees, not {_short(r)}")
-                lv.append((int(round(r)) % 360, -1))     # (heading, direction of the leg: none yet)
+                lv.append((compass_degrees(name, r), -1))     # (heading, direction of the leg: none yet)
                 ctx.append(None)
         if t.MISSION is not None:
             bearing = self.leg_bearing()
@@ -148,7 +66,7 @@ class Engine:
         return tuple(lv), ctx
 
     # ------------------------------------------------------------ one tick
-    def step(self, readings) -> Decision:
+    def step(self, readings):
         t = self.t
         lv, ctx = self._levels(readings)
         self.tick += 1
@@ -244,88 +162,8 @@ class Engine:
                         self.leg += 1
                         events.append({"event": "leg", "source": "mission", "id": target})
                     break
-        self.pending = frozenset(e["event"] for e in events) if events else _NOTHING
+        self.pending = frozenset(e["event"] for e in events) if events else NOTHING
 
-        return Decision(t, t.COMMANDS[command], None if best is None else t.DIRECTIONS[best],
-                        t.MODES[self.mode], potentials, tuple(states), tuple(vectors), strides,
-                        events, self.tick, self.arbiter, decider)
-
-
-def _classify(name, values, count, thresholds):
-    if not isinstance(values, (list, tuple)) or len(values) != count:
-        raise ValueError(f"`{name}` must be a list of {count} distances")
-    levels = []
-    for v in values:
-        if v.__class__ not in _NUMBERS or not _finite(v) or v < 0:    # inf is no distance either
-            raise ValueError(f"`{name}` has a reading that is not a distance in cm: {_short(v)}")
-        # the level is the first j with v < threshold[j]: how many thresholds v has reached
-        levels.append(bisect_right(thresholds, v))
-    return tuple(levels)
-
-
-_NUMBERS = frozenset((int, float))
-LARGEST = 10 ** 9         # no bearing or distance a robot reads is larger: a bigger number is an error
-
-
-def _finite(x) -> bool:
-    """Finite and of a robot's size; a 400-digit integer is neither (and would overflow a float)."""
-    return -LARGEST < x < LARGEST if x.__class__ is int else math.isfinite(x) and abs(x) < LARGEST
-
-
-def _short(value) -> str:
-    text = repr(value)
-    return text if len(text) <= 40 else text[:37] + "..."
-
-
-def _receivers(name, values, count, target):
-    if not isinstance(values, (list, tuple)) or len(values) != count:
-        raise ValueError(f"`{name}` must be a list of {count} receiver readings")
-    if all(v is None for v in values):
-        return (0,) * count, (None,) * count     # nothing received: the common case (0, {} are errors)
-    levels, ids = [], []
-    for v in values:
-        if isinstance(v, list):
-            # several landmarks' frames came through this period: the leg's landmark counts,
-            # and with no leg the strongest beam (the first of equals)
-            for x in v:
-                _check_receiver(name, x)
-            mine = [x for x in v if target is None or x["id"] == target]
-            v = max(mine, key=lambda x: x["beam"] == "short") if mine else None
-        if v is None:
-            levels.append(0)
-            ids.append(None)
-            continue
-        _check_receiver(name, v)
-        if target is not None and v["id"] != target:
-            levels.append(0)                  # not this leg's landmark: as if nothing were seen
-            ids.append(None)
-        else:
-            levels.append(1 if v["beam"] == "wide" else 2)
-            ids.append(v["id"])
-    return tuple(levels), tuple(ids)
-
-
-def _check_receiver(name, v):
-    if not isinstance(v, dict) or v.get("beam") not in ("wide", "short") or \
-            isinstance(v.get("id"), bool) or not isinstance(v.get("id"), int):
-        raise ValueError(f"`{name}` readings are None, {{\"beam\": \"wide\"|\"short\", \"id\": N}} "
-                         f"or a list of those, not {v!r}")
-
-
-def _mission(mission):
-    if mission is None:
-        return (), {}
-    if not isinstance(mission, dict):
-        raise ValueError("a mission is a mapping with `route` and optionally `bearings`")
-    route = mission.get("route", [])
-    if not isinstance(route, (list, tuple)) or not all(isinstance(x, int) and not isinstance(x, bool) for x in route):
-        raise ValueError("the mission's `route` must be a list of landmark IDs")
-    bearings = mission.get("bearings") or {}
-    if not isinstance(bearings, dict):
-        raise ValueError("the mission's `bearings` must map \"a-b\" to degrees")
-    clean = {}
-    for key, value in bearings.items():
-        if value.__class__ not in _NUMBERS or not _finite(value):
-            raise ValueError(f"the bearing of leg {_short(key)} must be a number of degrees")
-        clean[str(key)] = int(round(value)) % 360
-    return tuple(route), clean
+        return decision((t, t.COMMANDS[command], None if best is None else t.DIRECTIONS[best],
+                         t.MODES[self.mode], potentials, tuple(states), tuple(v for _, v in vectors), strides,
+                         events, self.tick, self.arbiter, decider, tuple(k for k, _ in vectors)))

@@ -150,14 +150,14 @@ class Simulation:
     def distance_reading(self, d: float, lo: float, hi: float) -> float:
         """What a GP2D02 at true distance d reports, in cm: beyond its range `hi + 1`."""
         if d > hi:
-            return hi + 1
+            return float(hi + 1)
         if d < lo:
             # fold-back: the count above `a` falls in proportion from its value at `lo` to 0 at
             # contact, and the calibration reads that count as a distance beyond `lo`
             a, b, c = self.profile.count_curve
             above = b / (lo + c) * d / lo
             if above <= 0 or b / above - c > hi:
-                return hi + 1
+                return float(hi + 1)
             d = b / above - c
         d *= 1 + self.rng.gauss(0, self.profile.distance_noise)
         return round(min(max(d, 0.0), hi + 1), 1)
