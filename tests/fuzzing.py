@@ -300,16 +300,20 @@ class Judge:
 
     def drive(self, spec, ticks=30):
         """A spec pfc accepts compiles, and its controller takes random valid readings: any
-        exception is a finding."""
-        from pfc.codegen import load_tables
+        exception is a finding, and so is a decision of the package's specialised controller
+        (step.py) that differs from the table interpreter's (runtime/engine.py)."""
+        from pfc.codegen import load_controller
         from pfc.codegen.lower import lower
         from pfc.runtime.engine import Engine
 
-        t = load_tables(lower(spec))
+        specialised = load_controller(lower(spec))
+        t = specialised.TABLES
         rng = random.Random(len(t.SENSORS))
         try:
-            controller = type("Fuzzed", (Engine,), {"TABLES": t})({"route": [1, 2], "bearings": {"1-2": 90}})
-            for _ in range(ticks):
+            mission = {"route": [1, 2], "bearings": {"1-2": 90}}
+            controller = type("Fuzzed", (Engine,), {"TABLES": t})(mission)
+            fast = specialised(mission)
+            for tick in range(ticks):
                 readings = {}
                 for name, kind, count, _, _ in t.SENSORS:
                     if kind == "distance":
@@ -319,7 +323,12 @@ class Judge:
                     else:
                         readings[name] = [rng.choice([None, {"beam": "wide", "id": 1}, {"beam": "short", "id": 2}])
                                           for _ in range(count)]
-                controller.step(readings).to_dict()
+                reference, got = controller.step(readings).to_dict(), fast.step(readings).to_dict()
+                if got != reference:
+                    raise Finding(f"tick {tick + 1}: step.py decided {got} where the engine decided {reference}, "
+                                  f"on {readings}")
+        except Finding:
+            raise
         except Exception as e:
             raise Finding(f"the compiled controller of an accepted spec raised:\n{traceback.format_exc()}") from e
 

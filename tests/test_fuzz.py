@@ -78,9 +78,19 @@ def test_the_judge_catches_what_it_must(tmp_path, monkeypatch):
     monkeypatch.setattr(printer, "print_spec", real)
     # an accepted spec whose compiled controller raises on a valid reading
     from pfc.runtime.engine import Engine
+    real_step = Engine.step
     monkeypatch.setattr(Engine, "step", lambda self, readings: 1 / 0)
     judge._checked.clear()            # the model was judged above, with the working controller
     with pytest.raises(Finding, match="the compiled controller of an accepted spec raised"):
+        judge("spec", "wheeled.pf", spec)
+    monkeypatch.setattr(Engine, "step", real_step)
+    # an accepted spec whose specialised controller (step.py) decides otherwise than the engine
+    import pfc.codegen
+    real_specialise = pfc.codegen.specialise
+    monkeypatch.setattr(pfc.codegen, "specialise", lambda low, header: real_specialise(low, header).replace(
+        "self.tick = tick = self.tick + 1", "self.tick = tick = self.tick + 2"))
+    judge._checked.clear()
+    with pytest.raises(Finding, match="step.py decided"):
         judge("spec", "wheeled.pf", spec)
     for fault, expected in [(escapes, "KeyError escaped"), (outside, "999:1 is outside the file"),
                             (unpositioned, "a diagnostic with no position"), (hangs, "still judging after")]:
