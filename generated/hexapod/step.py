@@ -175,9 +175,9 @@ class Controller(ControllerState):
         d0_0, d0_1 = r
         if not {type(d0_0), type(d0_1)} <= NUMBERS:
             classify('skim', r, 2, (25,))   # raises the reference's error
-        lo0, hi0 = min(r), max(r)
-        if not (0.0 <= lo0 and hi0 < 1e9 and sum(r) < 2e9):   # LARGEST
+        if not (0.0 <= d0_0 < 1e9 and 0.0 <= d0_1 < 1e9):
             classify('skim', r, 2, (25,))   # raises the reference's error
+        lo0 = min(r)   # the nearest: tests of every element compare it
         # dist, common/paper_frame.pf:24
         try:
             r = readings['dist']
@@ -188,8 +188,7 @@ class Controller(ControllerState):
         d1_0, d1_1, d1_2, d1_3, d1_4, d1_5, d1_6, d1_7 = r
         if not {type(d1_0), type(d1_1), type(d1_2), type(d1_3), type(d1_4), type(d1_5), type(d1_6), type(d1_7)} <= NUMBERS:
             classify('dist', r, 8, (13, 15, 30, 50))   # raises the reference's error
-        lo1, hi1 = min(r), max(r)
-        if not (0.0 <= lo1 and hi1 < 1e9 and sum(r) < 8e9):   # LARGEST
+        if not (0.0 <= d1_0 < 1e9 and 0.0 <= d1_1 < 1e9 and 0.0 <= d1_2 < 1e9 and 0.0 <= d1_3 < 1e9 and 0.0 <= d1_4 < 1e9 and 0.0 <= d1_5 < 1e9 and 0.0 <= d1_6 < 1e9 and 0.0 <= d1_7 < 1e9):
             classify('dist', r, 8, (13, 15, 30, 50))   # raises the reference's error
         # heading, common/paper_frame.pf:35
         try:

@@ -258,9 +258,9 @@ class Controller(ControllerState):
         d0_0, d0_1, d0_2, d0_3, d0_4, d0_5, d0_6, d0_7 = r
         if not {type(d0_0), type(d0_1), type(d0_2), type(d0_3), type(d0_4), type(d0_5), type(d0_6), type(d0_7)} <= NUMBERS:
             classify('dist', r, 8, (15, 30, 50))   # raises the reference's error
-        lo0, hi0 = min(r), max(r)
-        if not (0.0 <= lo0 and hi0 < 1e9 and sum(r) < 8e9):   # LARGEST
+        if not (0.0 <= d0_0 < 1e9 and 0.0 <= d0_1 < 1e9 and 0.0 <= d0_2 < 1e9 and 0.0 <= d0_3 < 1e9 and 0.0 <= d0_4 < 1e9 and 0.0 <= d0_5 < 1e9 and 0.0 <= d0_6 < 1e9 and 0.0 <= d0_7 < 1e9):
             classify('dist', r, 8, (15, 30, 50))   # raises the reference's error
+        lo0 = min(r)   # the nearest: tests of every element compare it
         # heading, quadruped.pf:85
         try:
             r = readings['heading']

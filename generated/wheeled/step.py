@@ -132,9 +132,9 @@ class Controller(ControllerState):
         d0_0, d0_1, d0_2, d0_3, d0_4 = r
         if not {type(d0_0), type(d0_1), type(d0_2), type(d0_3), type(d0_4)} <= NUMBERS:
             classify('dist', r, 5, (14, 25, 50))   # raises the reference's error
-        lo0, hi0 = min(r), max(r)
-        if not (0.0 <= lo0 and hi0 < 1e9 and sum(r) < 5e9):   # LARGEST
+        if not (0.0 <= d0_0 < 1e9 and 0.0 <= d0_1 < 1e9 and 0.0 <= d0_2 < 1e9 and 0.0 <= d0_3 < 1e9 and 0.0 <= d0_4 < 1e9):
             classify('dist', r, 5, (14, 25, 50))   # raises the reference's error
+        lo0 = min(r)   # the nearest: tests of every element compare it
         # back, wheeled.pf:70
         try:
             r = readings['back']
@@ -145,9 +145,9 @@ class Controller(ControllerState):
         d1_0, d1_1, d1_2 = r
         if not {type(d1_0), type(d1_1), type(d1_2)} <= NUMBERS:
             classify('back', r, 3, (14, 20))   # raises the reference's error
-        lo1, hi1 = min(r), max(r)
-        if not (0.0 <= lo1 and hi1 < 1e9 and sum(r) < 3e9):   # LARGEST
+        if not (0.0 <= d1_0 < 1e9 and 0.0 <= d1_1 < 1e9 and 0.0 <= d1_2 < 1e9):
             classify('back', r, 3, (14, 20))   # raises the reference's error
+        lo1 = min(r)   # the nearest: tests of every element compare it
         # skim, wheeled.pf:83
         try:
             r = readings['skim']
@@ -158,9 +158,9 @@ class Controller(ControllerState):
         d2_0, d2_1 = r
         if not {type(d2_0), type(d2_1)} <= NUMBERS:
             classify('skim', r, 2, (25,))   # raises the reference's error
-        lo2, hi2 = min(r), max(r)
-        if not (0.0 <= lo2 and hi2 < 1e9 and sum(r) < 2e9):   # LARGEST
+        if not (0.0 <= d2_0 < 1e9 and 0.0 <= d2_1 < 1e9):
             classify('skim', r, 2, (25,))   # raises the reference's error
+        lo2 = min(r)   # the nearest: tests of every element compare it
         self.tick = tick = self.tick + 1
         strides = self.strides
         if type(strides) is not tuple:

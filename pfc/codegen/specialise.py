@@ -76,6 +76,10 @@ class _Specialiser:
         self.uses_counters = [any(n for st in mod["states"] for _, _, n in st["transitions"])
                               for mod in low.modules]
         self.wholes = self.whole_sensor_chains()
+        texts = [self.local(g) for g in low.guards] + \
+            [self.local(f"({test})") for mod in low.modules for st in mod["states"]
+             for rule in st["rules"] for _, test, _ in rule]
+        self.extremes = set(re.findall(r"\b(?:lo|hi)\d+\b", " ".join(texts)))
         # modules with a state whose vector is 0 everywhere, whatever the readings
         self.zeroable = [any(st["peak"] is None and not st["rules"] and not any(st["base"]) for st in mod["states"])
                          for mod in low.modules]
@@ -218,10 +222,13 @@ class _Specialiser:
                 c(f"{', '.join(names)}{',' if count == 1 else ''} = r")
                 with c.block(f"if not {{{', '.join(f'type({x})' for x in names)}}} <= NUMBERS:"):
                     c(f"classify({name!r}, r, {count}, {_py(s['thresholds'])})   # raises the reference's error")
-                c(f"lo{k}, hi{k} = min(r), max(r)")
-                # a NaN can hide from min and max, never from the sum
-                with c.block(f"if not (0.0 <= lo{k} and hi{k} < 1e9 and sum(r) < {count}e9):   # LARGEST"):
+                # a chained comparison is false for NaN too; 1e9 is LARGEST
+                with c.block(f"if not ({' and '.join(f'0.0 <= {x} < 1e9' for x in names)}):"):
                     c(f"classify({name!r}, r, {count}, {_py(s['thresholds'])})   # raises the reference's error")
+                if f"lo{k}" in self.extremes:
+                    c(f"lo{k} = min(r)   # the nearest: tests of every element compare it")
+                if f"hi{k}" in self.extremes:
+                    c(f"hi{k} = max(r)   # the farthest")
             elif s["kind"] == "landmark":
                 levels = [f"l{k}_{e}" for e in range(count)]
                 quiet = " and ".join(f"r[{e}] is None" for e in range(count))
