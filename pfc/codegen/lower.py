@@ -15,6 +15,7 @@ import re
 from dataclasses import dataclass, field
 
 from .. import model as m
+from ..runtime.pf import front_order, table_row
 
 
 STRIDE_SIDES = ("left", "right", "shorter", "longer")   # the indices pfc.runtime.pf.strides_after reads
@@ -241,7 +242,7 @@ class _Lower:
         spec, v = self.spec, self.v
         r = spec.robot
         self.angles = tuple(v(d.angle) for d in r.directions)
-        front = tuple(sorted(range(len(self.angles)), key=lambda i: (angular_distance(self.angles[i], 0), i)))
+        front = front_order(self.angles)
         rank = {d: k for k, d in enumerate(front)}
         nearest = tuple(min(range(len(self.angles)), key=lambda i: (angular_distance(self.angles[i], b), rank[i]))
                         for b in range(360))
@@ -331,8 +332,7 @@ class _Lower:
             if name in fixed:
                 decide.append(tuple(fixed[name] for _ in class_names))
             else:
-                decide.append(tuple(rows[min(max(row_of[name] + shift[c], 0), len(rows) - 1)]
-                                    for c in class_names))
+                decide.append(tuple(rows[table_row(row_of[name], shift[c], len(rows))] for c in class_names))
 
         mission = None
         if spec.mission is not None:

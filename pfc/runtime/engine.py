@@ -19,7 +19,7 @@ Bad readings raise ValueError before any state changes: the run loop then stops 
 
 from __future__ import annotations
 
-from .pf import select, strides_after
+from .pf import combine_all, select, strides_after
 from .tick import NOTHING, ControllerState, classify, decision, compass_degrees, no_reading, receivers
 
 
@@ -121,13 +121,7 @@ class Engine(ControllerState):
         # 4. arbitration
         decider = None
         if self.arbiter == "potential":
-            if vectors:
-                f = vectors[0][1]
-                for _, v in vectors[1:]:     # pf.combine_all inlined: a call costs 0.5 us of 9 here
-                    f = tuple([x + y if x * y >= 0 else (x if x < y else y) for x, y in zip(f, v)])
-                potentials = f
-            else:
-                potentials = (0,) * len(t.DIRECTIONS)
+            potentials = combine_all([v for _, v in vectors], len(t.DIRECTIONS))
             best = select(potentials, t.FRONT_ORDER)
         else:
             potentials, best = (-1,) * len(t.DIRECTIONS), None

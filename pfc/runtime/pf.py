@@ -15,10 +15,9 @@ def combine(x: int, y: int) -> int:
 
 
 def combine_all(vectors, size: int) -> tuple[int, ...]:
-    """F(i) = f_1(i) ⊕ f_2(i) ⊕ ...; with no vectors every direction is 0.
-
-    combine() inlined over zipped tuples: this is the controller's hot path (0 ⊕ y = y, so
-    starting from the first vector changes nothing)."""
+    """F(i) = f_1(i) ⊕ f_2(i) ⊕ ...; with no vectors every direction is 0 (0 ⊕ y = y, so
+    starting from the first vector changes nothing). The table interpreter's sum; step.py
+    unrolls the same per mode."""
     if not vectors:
         return (0,) * size
     out = tuple(vectors[0])
