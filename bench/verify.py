@@ -2,7 +2,7 @@
 """Time the exhaustive checks on the paper's spec and on wider variants; print the figures.
 
     python bench/verify.py            # the paper's spec, best of 5
-    python bench/verify.py --sweep    # and with 5 .. 10 distance sensors
+    python bench/verify.py --sweep    # and the paper's first spec with 5 .. 10 distance sensors
     python bench/verify.py --profile  # and where the time goes (cProfile, top 12 by own time)
     python bench/verify.py --json     # one JSON object, for bench/run_all
 """
@@ -24,7 +24,9 @@ from pfc.check.verify import verify  # noqa: E402
 from pfc.lang.loader import load  # noqa: E402
 
 ROOT = os.path.join(os.path.dirname(__file__), "..")
-PAPER = open(os.path.join(ROOT, "specs", "quadruped.pf"), encoding="utf-8").read()
+# the sweep widens the paper's spec as first written (tests/specs/quadruped_before.pf): the
+# revised specs/quadruped.pf names more of its sensors' elements than a narrower ring has
+PAPER = open(os.path.join(ROOT, "tests", "specs", "quadruped_before.pf"), encoding="utf-8").read()
 
 
 def best_of(path, runs):
@@ -39,7 +41,7 @@ def best_of(path, runs):
 
 
 def with_sensors(n):
-    """The paper's spec with n distance sensors spread over the front half-plane."""
+    """The paper's first spec with n distance sensors spread over the front half-plane."""
     angles = [round(-90 + 180 * i / (n - 1)) for i in range(n)]
     names = {-90: "R", 90: "L"}
     guards = [names.get(a, "F" if abs(a) < 23 else "FR" if a < 0 else "FL") for a in angles]
