@@ -31,7 +31,33 @@ from test_verify import AFTER_3_TICKS, BROKEN, FOR_3_TICKS, LEAN, broken
 
 BUNDLED = sorted((ROOT / "specs").glob("*.pf"))
 WORLDS = sorted((ROOT / "specs" / "worlds").glob("*.yaml"))
-SMALL = {"mini": MINI, "for-3-ticks": FOR_3_TICKS, "after-3-ticks": AFTER_3_TICKS, "lean": LEAN,
+
+
+def _edit(text, *edits):
+    for old, new in edits:
+        assert old in text, old
+        text = text.replace(old, new, 1)
+    return text
+
+
+# specs that take the specialiser's rarer paths
+CHAIN = "".join(f"        -> Blocked when dist[{i % 3}] <= near and dist[{(i + 1) % 3}] >= mid priority {40 - i}\n"
+                for i in range(30))
+RARE = {
+    # strides too wide for the successor table: computed with pf.strides_after
+    "wide-strides": _edit(MINI, ("stride 1 .. 4 start 2 2", "stride 0 .. 90 start 45 45"),
+                          ("command Forward { gait crawl forward, left +1, right +1 }",
+                           "command Forward { gait crawl forward, left +7, right -3 }")),
+    # a transition chain too long for elif: flat ifs
+    "long-chain": _edit(MINI, ("        -> Blocked when dist[1] <= near\n", CHAIN)),
+    # no modes declared: one implicit mode; guarded entries on one direction, positive and zero
+    "no-modes": _edit(MINI, ("mode Run initial {\n    on Avoid\n}\n", ""),
+                      ("        F GO, B -10, else 0\n",
+                       "        F GO, B -10, else 0\n        L 2 when dist[0] >= far\n"
+                       "        L 3 when dist[2] >= mid\n        R 0 when dist[1] <= near\n"
+                       "        F 9 when dist[1] >= far\n")),
+}
+SMALL = {"mini": MINI, "for-3-ticks": FOR_3_TICKS, "after-3-ticks": AFTER_3_TICKS, "lean": LEAN, **RARE,
          **{f"broken-{i}": broken(a, b) for i, (a, b) in enumerate(BROKEN) if a}}
 
 

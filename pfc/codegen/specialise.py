@@ -301,9 +301,10 @@ class _Specialiser:
                     for line in body:
                         c(line)
                     c("done = True")
-            with c.block("if not done:"):
-                for line in otherwise:
-                    c(line)
+            if otherwise:
+                with c.block("if not done:"):
+                    for line in otherwise:
+                        c(line)
             return
         for j, (cond, body) in enumerate(cases):
             with c.block(f"{'if' if j == 0 else 'elif'} {cond}:"):
