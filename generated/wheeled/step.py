@@ -11,11 +11,8 @@ module's state, v<module> its vector, F the combined potentials, m the mode.
 """
 
 from . import tables as _t
-from .pf import strides_after
-from .tables import (COMMANDS, DIRECTIONS, EFFECTS, FRONT_ORDER, GUARDED, MISSION, MODES, MODES_ON,
-                     NEAREST, STOP, strongest)
-from .tick import (LARGEST, NOTHING, NUMBERS, ControllerState, Decision, classify, compass_degrees,
-                   no_reading, receivers)
+from .tables import COMMANDS, DIRECTIONS, FRONT_ORDER, MISSION, MODES, MODES_ON, STOP
+from .tick import NOTHING, NUMBERS, ControllerState, Decision, classify, no_reading
 
 _new = object.__new__
 

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import pprint
 import re
+import textwrap
 
 from ..runtime.pf import combine, strides_after
 from .lower import Lowered
@@ -173,14 +174,15 @@ class _Specialiser:
               "self.arbiter, decider, MODES_ON[m])")
             c("return d")
         body = c.lines
-        return _HEAD.format(spec=L.spec_name) + "\n".join(self.consts) + "\n\n\n" + self.support() + \
+        rest = _HELPERS + "\n".join(self.consts) + "\n\n\n" + self.support() + \
             "\n".join(INDENT + line if line else "" for line in body) + "\n"
+        return _HEAD.format(spec=L.spec_name) + _imports(rest) + rest
 
     def support(self) -> str:
         L = self.L
         span = L.stride_hi - L.stride_lo
         decide = tuple(tuple(L.decide[d][L.class_of_diff[i]] for i in range(2 * span + 1)) for d in range(self.n))
-        text = [f"DIRECTION = DIRECTIONS + (None,)   # by selected direction, -1: none (Stop)",
+        text = ["DIRECTION = DIRECTIONS + (None,)   # by selected direction, -1: none (Stop)",
                 f"DECIDE = {_py(decide)}   # Table 1 by (direction, left - right stride + {span})",
                 f"NEGATIVE = {_py((-1,) * self.n)}   # subsumption with no layer active",
                 f"ZERO = {_py((0,) * self.n)}   # no module switched on"]
@@ -567,6 +569,27 @@ def _in_cm(x: str, thresholds, op: str, n: int) -> str:
     return {"True": "False", "False": "True"}.get(equal, f"(not {equal})")
 
 
+# what step.py may import; each name only where the code uses it
+_IMPORTS = (("pf", ("strides_after",)),
+            ("tables", ("COMMANDS", "DIRECTIONS", "EFFECTS", "FRONT_ORDER", "GUARDED", "MISSION", "MODES",
+                        "MODES_ON", "NEAREST", "STOP", "strongest")),
+            ("tick", ("LARGEST", "NOTHING", "NUMBERS", "ControllerState", "Decision", "classify",
+                      "compass_degrees", "no_reading", "receivers")))
+
+
+def _imports(code: str) -> str:
+    out = "from . import tables as _t\n"
+    for module, names in _IMPORTS:
+        used = sorted((n for n in names if re.search(rf"\b{n}\b", code)), key=lambda n: (not n.isupper(), n))
+        line = f"from .{module} import " + ", ".join(used)
+        if used and len(line) <= 100:
+            out += line + "\n"
+        elif used:
+            out += "\n".join(textwrap.wrap(f"from .{module} import (" + ", ".join(used) + ")", 100,
+                                            subsequent_indent="    ", break_on_hyphens=False)) + "\n"
+    return out
+
+
 def specialise(low: Lowered, header: str) -> str:
     """The text of the package's `step.py`."""
     return header + "\n" + _Specialiser(low).run()
@@ -582,13 +605,9 @@ Locals: d<sensor>_<element> a distance in cm, l<sensor>_<element> a receiver's l
 module's state, v<module> its vector, F the combined potentials, m the mode.
 """
 
-from . import tables as _t
-from .pf import strides_after
-from .tables import (COMMANDS, DIRECTIONS, EFFECTS, FRONT_ORDER, GUARDED, MISSION, MODES, MODES_ON,
-                     NEAREST, STOP, strongest)
-from .tick import (LARGEST, NOTHING, NUMBERS, ControllerState, Decision, classify, compass_degrees,
-                   no_reading, receivers)
+'''
 
+_HELPERS = '''
 _new = object.__new__
 
 
@@ -600,7 +619,7 @@ def _held(counters, j, ok, ticks):
 
 def _plain(readings):
     """A mapping's readings as a plain dict, looked up the way the reference looks them up."""
-    return {{name: readings[name] for name, *_ in _t.SENSORS if name in readings}}
+    return {name: readings[name] for name, *_ in _t.SENSORS if name in readings}
 
 
 def _select(potentials):
