@@ -1,7 +1,8 @@
 """`pfc compile`: a checked spec → a standalone controller package.
 
-The package needs only Python 3.10+ (and pyserial for its drivers): `tables.py` is
-rendered from the spec, `engine.py` and `pf.py` are copied from `pfc/runtime`. The same
+The package needs only Python 3.10+ (and pyserial for its drivers): `step.py` (the
+Controller, straight-line code: `specialise.py`) and `tables.py` are rendered from the
+spec, `tick.py`, `pf.py` and the drivers are copied from `pfc/runtime`. The same
 spec and pfc version always give byte-identical files (no timestamps, no absolute
 paths, order from the model). Output is written to a temporary folder beside the target
 and swapped in at the end, so a failure leaves the previous package as it was; a folder
