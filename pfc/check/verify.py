@@ -1,10 +1,11 @@
-"""Exhaustive checks over the finite sensor-level domain, with the compiled controller's own code.
+"""Exhaustive checks over the finite sensor-level domain, with the compiled spec's own tables.
 
 Sensor readings reach the controller only as levels (4 per distance sensor in the paper,
 none/wide/short per receiver) and, for a compass, as the direction the leg's bearing
 falls in, so every situation a module can meet is in a finite product. The checks run the
 compiled guard and vector functions (`pfc.codegen.load_tables`) and the runtime's ⊕ and
-selection, so they judge what the robot runs.
+selection. The robot runs step.py, generated from the same lowered spec and held to these
+tables decision for decision by tests/test_specialise.py.
 
 0. **One level per class.** Generated code reads a distance level only by comparing it with
    a constant (`lower._Lower.test` records each comparison), so levels of an element that

@@ -110,7 +110,8 @@ def render(spec: m.Spec, sources: dict[str, str], package: str) -> dict[str, str
 def load_tables(low):
     """The compiled `tables` module of a lowered spec, in this process, with no files written.
 
-    The checks decide properties with it, so they judge exactly the code the robot runs.
+    The checks decide properties with it; step.py, which the robot runs, comes from the same
+    lowered spec and is tested against these tables decision for decision.
     """
     return _in_process(low, "tables")
 
