@@ -11,33 +11,18 @@ module's state, v<module> its vector, F the combined potentials, m the mode.
 """
 
 from . import tables as _t
-from .tables import (COMMANDS, DIRECTIONS, FRONT_ORDER, GUARDED, MISSION, MODES, MODES_ON, NEAREST,
-    STOP, strongest)
+from .pf import select
+from .tables import (COMMANDS, DIRECTIONS, FRONT_ORDER, GUARDED, MODES, MODES_ON, NEAREST, STOP,
+    strongest)
 from .tick import (LARGEST, NOTHING, NUMBERS, ControllerState, Decision, classify, compass_degrees,
-    no_reading, receivers)
+    held_for, no_reading, receivers)
 
 _new = object.__new__
-
-
-def _held(counters, j, ok, ticks):
-    """`for N ticks`: count the ticks in a row the guard held; true from the N-th."""
-    n = counters[j] = counters[j] + 1 if ok else 0
-    return n >= ticks
 
 
 def _plain(readings):
     """A mapping's readings as a plain dict, looked up the way the reference looks them up."""
     return {name: readings[name] for name, *_ in _t.SENSORS if name in readings}
-
-
-def _select(potentials):
-    """The largest F(i), ties to the direction nearest the front; -1 if all are negative."""
-    top = max(potentials)
-    if top < 0:
-        return -1
-    for i in FRONT_ORDER:
-        if potentials[i] == top:
-            return i
 
 
 MODE_TRANSITION_COUNT = (2, 3, 0)
@@ -145,19 +130,6 @@ class Controller(ControllerState):
         self.states = (0, 0, 0, 0)
         self.strides = (3, 3)
 
-    def _advance(self, events):
-        """A goal event at the leg's landmark ends the leg, or the mission."""
-        target = self.target
-        for e in list(events):
-            if e["event"] == MISSION[2] and e["id"] == target and target is not None:
-                if self.leg + 2 >= len(self.route):
-                    self.complete = True
-                    events.append({"event": "complete", "source": "mission", "id": target})
-                else:
-                    self.leg += 1
-                    events.append({"event": "leg", "source": "mission", "id": target})
-                break
-
     def step(self, readings):
         """One control tick: docs/language.md, "Semantics"; runtime/engine.py does the same by table."""
         if type(readings) is not dict:
@@ -208,7 +180,7 @@ class Controller(ControllerState):
             p3 = None
             b3 = -1
         else:
-            lv3, ids = receivers('ir', r, 7, self.target if MISSION is not None else None)
+            lv3, ids = receivers('ir', r, 7, self.target)
             l3_0, l3_1, l3_2, l3_3, l3_4, l3_5, l3_6 = lv3
             best = strongest(3, lv3) if any(lv3) else None
             p3 = None if best is None else (GUARDED[3][best][0], ids[best])   # (direction, landmark)
@@ -232,7 +204,7 @@ class Controller(ControllerState):
                 mc = self.mode_counters
                 if 'complete' in pending:
                     nxt, ev = 2, 'complete'   # -> Done
-                elif _held(mc, 1, (lv3 != (0, 0, 0, 0, 0, 0, 0)), 2):
+                elif held_for(mc, 1, (lv3 != (0, 0, 0, 0, 0, 0, 0)), 2):
                     nxt, ev = 1, None   # -> Approach
                 else:
                     break
@@ -243,7 +215,7 @@ class Controller(ControllerState):
                     nxt, ev = 2, 'complete'   # -> Done
                 elif 'leg' in pending:
                     nxt, ev = 0, 'leg'   # -> Explore
-                elif _held(mc, 2, (lv3 == (0, 0, 0, 0, 0, 0, 0)), 5):
+                elif held_for(mc, 2, (lv3 == (0, 0, 0, 0, 0, 0, 0)), 5):
                     nxt, ev = 0, None   # -> Explore
                 else:
                     break
@@ -272,7 +244,7 @@ class Controller(ControllerState):
                     elif (((d1_2 < 30.0 or d1_3 < 30.0 or d1_4 < 30.0) or (lo0 < 25.0)) and ((d1_0 < 13.0 or d1_1 < 13.0 or d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0 or d1_5 < 13.0 or d1_6 < 13.0) or (lo0 < 25.0))):
                         S0 = 1   # Cruise -> BackLeft
                         self.counters[0] = [0, 0]
-                    elif _held(C, 2, (d1_1 < 13.0 and d1_2 < 13.0 and d1_3 < 13.0 and d1_4 < 13.0 and d1_5 < 13.0), 10):
+                    elif held_for(C, 2, (d1_1 < 13.0 and d1_2 < 13.0 and d1_3 < 13.0 and d1_4 < 13.0 and d1_5 < 13.0), 10):
                         S0 = 7   # Cruise -> Stuck
                         self.counters[0] = []
                     elif (((d1_2 < 30.0 or d1_3 < 30.0 or d1_4 < 30.0) or (lo0 < 25.0)) and ((d1_4 < 30.0 and d1_2 >= 30.0) or (d1_2 >= 30.0 and d1_5 < 50.0 and (d1_1 >= 50.0)))):
@@ -286,7 +258,7 @@ class Controller(ControllerState):
                     if (d1_7 < 30.0 or d1_0 < 15.0 or d1_6 < 15.0):
                         S0 = 3   # BackLeft -> TurnLeft
                         self.counters[0] = [0, 0, 0]
-                    elif _held(C, 1, (not (((d1_2 < 30.0 or d1_3 < 30.0 or d1_4 < 30.0) or (lo0 < 25.0)) and ((d1_0 < 13.0 or d1_1 < 13.0 or d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0 or d1_5 < 13.0 or d1_6 < 13.0) or (lo0 < 25.0)))), 2):
+                    elif held_for(C, 1, (not (((d1_2 < 30.0 or d1_3 < 30.0 or d1_4 < 30.0) or (lo0 < 25.0)) and ((d1_0 < 13.0 or d1_1 < 13.0 or d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0 or d1_5 < 13.0 or d1_6 < 13.0) or (lo0 < 25.0)))), 2):
                         S0 = 3   # BackLeft -> TurnLeft
                         self.counters[0] = [0, 0, 0]
                 elif S0 == 2:
@@ -294,52 +266,52 @@ class Controller(ControllerState):
                     if (d1_7 < 30.0 or d1_0 < 15.0 or d1_6 < 15.0):
                         S0 = 4   # BackRight -> TurnRight
                         self.counters[0] = [0, 0, 0]
-                    elif _held(C, 1, (not (((d1_2 < 30.0 or d1_3 < 30.0 or d1_4 < 30.0) or (lo0 < 25.0)) and ((d1_0 < 13.0 or d1_1 < 13.0 or d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0 or d1_5 < 13.0 or d1_6 < 13.0) or (lo0 < 25.0)))), 2):
+                    elif held_for(C, 1, (not (((d1_2 < 30.0 or d1_3 < 30.0 or d1_4 < 30.0) or (lo0 < 25.0)) and ((d1_0 < 13.0 or d1_1 < 13.0 or d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0 or d1_5 < 13.0 or d1_6 < 13.0) or (lo0 < 25.0)))), 2):
                         S0 = 4   # BackRight -> TurnRight
                         self.counters[0] = [0, 0, 0]
                 else:
                     C = self.counters[0]
-                    if _held(C, 0, (d1_1 < 13.0 and d1_2 < 13.0 and d1_3 < 13.0 and d1_4 < 13.0 and d1_5 < 13.0), 10):
+                    if held_for(C, 0, (d1_1 < 13.0 and d1_2 < 13.0 and d1_3 < 13.0 and d1_4 < 13.0 and d1_5 < 13.0), 10):
                         S0 = 7   # TurnLeft -> Stuck
                         self.counters[0] = []
                     elif (((d1_2 < 30.0 or d1_3 < 30.0 or d1_4 < 30.0) or (lo0 < 25.0)) and ((d1_0 < 13.0 or d1_1 < 13.0 or d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0 or d1_5 < 13.0 or d1_6 < 13.0) or (lo0 < 25.0)) and d1_7 >= 30.0 and d1_0 >= 15.0 and d1_6 >= 15.0):
                         S0 = 1   # TurnLeft -> BackLeft
                         self.counters[0] = [0, 0]
-                    elif _held(C, 2, (not (d1_2 < 30.0 or d1_3 < 30.0 or d1_4 < 30.0)), 2):
+                    elif held_for(C, 2, (not (d1_2 < 30.0 or d1_3 < 30.0 or d1_4 < 30.0)), 2):
                         S0 = 5   # TurnLeft -> WallR
                         self.counters[0] = [0, 0, 0]
             else:
                 if S0 == 4:
                     C = self.counters[0]
-                    if _held(C, 0, (d1_1 < 13.0 and d1_2 < 13.0 and d1_3 < 13.0 and d1_4 < 13.0 and d1_5 < 13.0), 10):
+                    if held_for(C, 0, (d1_1 < 13.0 and d1_2 < 13.0 and d1_3 < 13.0 and d1_4 < 13.0 and d1_5 < 13.0), 10):
                         S0 = 7   # TurnRight -> Stuck
                         self.counters[0] = []
                     elif (((d1_2 < 30.0 or d1_3 < 30.0 or d1_4 < 30.0) or (lo0 < 25.0)) and ((d1_0 < 13.0 or d1_1 < 13.0 or d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0 or d1_5 < 13.0 or d1_6 < 13.0) or (lo0 < 25.0)) and d1_7 >= 30.0 and d1_0 >= 15.0 and d1_6 >= 15.0):
                         S0 = 2   # TurnRight -> BackRight
                         self.counters[0] = [0, 0]
-                    elif _held(C, 2, (not (d1_2 < 30.0 or d1_3 < 30.0 or d1_4 < 30.0)), 2):
+                    elif held_for(C, 2, (not (d1_2 < 30.0 or d1_3 < 30.0 or d1_4 < 30.0)), 2):
                         S0 = 6   # TurnRight -> WallL
                         self.counters[0] = [0, 0, 0]
                 elif S0 == 5:
                     C = self.counters[0]
-                    if _held(C, 0, (d1_1 < 13.0 and d1_2 < 13.0 and d1_3 < 13.0 and d1_4 < 13.0 and d1_5 < 13.0), 10):
+                    if held_for(C, 0, (d1_1 < 13.0 and d1_2 < 13.0 and d1_3 < 13.0 and d1_4 < 13.0 and d1_5 < 13.0), 10):
                         S0 = 7   # WallR -> Stuck
                         self.counters[0] = []
                     elif ((d1_2 < 30.0 or d1_3 < 30.0 or d1_4 < 30.0) or (lo0 < 25.0)):
                         S0 = 3   # WallR -> TurnLeft
                         self.counters[0] = [0, 0, 0]
-                    elif _held(C, 2, (d1_1 >= 50.0), 6):
+                    elif held_for(C, 2, (d1_1 >= 50.0), 6):
                         S0 = 0   # WallR -> Cruise
                         self.counters[0] = [0, 0, 0, 0, 0]
                 elif S0 == 6:
                     C = self.counters[0]
-                    if _held(C, 0, (d1_1 < 13.0 and d1_2 < 13.0 and d1_3 < 13.0 and d1_4 < 13.0 and d1_5 < 13.0), 10):
+                    if held_for(C, 0, (d1_1 < 13.0 and d1_2 < 13.0 and d1_3 < 13.0 and d1_4 < 13.0 and d1_5 < 13.0), 10):
                         S0 = 7   # WallL -> Stuck
                         self.counters[0] = []
                     elif ((d1_2 < 30.0 or d1_3 < 30.0 or d1_4 < 30.0) or (lo0 < 25.0)):
                         S0 = 4   # WallL -> TurnRight
                         self.counters[0] = [0, 0, 0]
-                    elif _held(C, 2, (d1_5 >= 50.0), 6):
+                    elif held_for(C, 2, (d1_5 >= 50.0), 6):
                         S0 = 0   # WallL -> Cruise
                         self.counters[0] = [0, 0, 0, 0, 0]
                 else:
@@ -645,13 +617,13 @@ class Controller(ControllerState):
                         self.counters[1] = [0]
                 else:
                     C = self.counters[1]
-                    if _held(C, 0, (not (d1_2 < 30.0 or d1_3 < 30.0 or d1_4 < 30.0)), 2):
+                    if held_for(C, 0, (not (d1_2 < 30.0 or d1_3 < 30.0 or d1_4 < 30.0)), 2):
                         S1 = 3   # TurnLeft -> AwayL
                         self.counters[1] = [0, 0, 0]
             else:
                 if S1 == 2:
                     C = self.counters[1]
-                    if _held(C, 0, (not (d1_2 < 30.0 or d1_3 < 30.0 or d1_4 < 30.0)), 2):
+                    if held_for(C, 0, (not (d1_2 < 30.0 or d1_3 < 30.0 or d1_4 < 30.0)), 2):
                         S1 = 4   # TurnRight -> AwayR
                         self.counters[1] = [0, 0, 0]
                 elif S1 == 3:
@@ -662,7 +634,7 @@ class Controller(ControllerState):
                     elif ((d1_2 < 30.0 or d1_3 < 30.0 or d1_4 < 30.0) or (lo0 < 25.0)):
                         S1 = 1   # AwayL -> TurnLeft
                         self.counters[1] = [0]
-                    elif _held(C, 2, (not (d1_2 < 30.0 or d1_3 < 30.0 or d1_4 < 30.0)), 6):
+                    elif held_for(C, 2, (not (d1_2 < 30.0 or d1_3 < 30.0 or d1_4 < 30.0)), 6):
                         S1 = 0   # AwayL -> Clear
                         self.counters[1] = [0, 0]
                 else:
@@ -673,7 +645,7 @@ class Controller(ControllerState):
                     elif ((d1_2 < 30.0 or d1_3 < 30.0 or d1_4 < 30.0) or (lo0 < 25.0)):
                         S1 = 1   # AwayR -> TurnLeft
                         self.counters[1] = [0]
-                    elif _held(C, 2, (not (d1_2 < 30.0 or d1_3 < 30.0 or d1_4 < 30.0)), 6):
+                    elif held_for(C, 2, (not (d1_2 < 30.0 or d1_3 < 30.0 or d1_4 < 30.0)), 6):
                         S1 = 0   # AwayR -> Clear
                         self.counters[1] = [0, 0]
             # the vector of the state it is in now, and its events
@@ -859,7 +831,7 @@ class Controller(ControllerState):
                         elif c2 == 1:
                             S2 = 6   # TrimR -> TR1
                             self.counters[2] = [0, 0]
-                        elif _held(C, 2, c2 == 0, 7):
+                        elif held_for(C, 2, c2 == 0, 7):
                             S2 = 0   # TrimR -> Lead
                             self.counters[2] = [0, 0]
                     elif S2 == 3:
@@ -897,7 +869,7 @@ class Controller(ControllerState):
                         elif c2 == 7:
                             S2 = 1   # TrimL -> TL1
                             self.counters[2] = [0, 0]
-                        elif _held(C, 2, c2 == 0, 7):
+                        elif held_for(C, 2, c2 == 0, 7):
                             S2 = 0   # TrimL -> Lead
                             self.counters[2] = [0, 0]
                 else:
@@ -967,10 +939,10 @@ class Controller(ControllerState):
                 self.counters[3] = [0, 0]
         elif S3 == 1:
             C = self.counters[3]
-            if _held(C, 0, ((l3_0 == 2) + (l3_1 == 2) + (l3_2 == 2) + (l3_3 == 2) + (l3_4 == 2) + (l3_5 == 2) + (l3_6 == 2)) >= 3, 2):
+            if held_for(C, 0, ((l3_0 == 2) + (l3_1 == 2) + (l3_2 == 2) + (l3_3 == 2) + (l3_4 == 2) + (l3_5 == 2) + (l3_6 == 2)) >= 3, 2):
                 S3 = 2   # Homing -> Arrived
                 self.counters[3] = [0]
-            elif _held(C, 1, (lv3 == (0, 0, 0, 0, 0, 0, 0)), 5):
+            elif held_for(C, 1, (lv3 == (0, 0, 0, 0, 0, 0, 0)), 5):
                 S3 = 0   # Homing -> Searching
                 self.counters[3] = [0]
         else:
@@ -1105,16 +1077,20 @@ class Controller(ControllerState):
             best, decider, F = -1, None, NEGATIVE
             if ON0[m] and (((d1_2 < 30.0 or d1_3 < 30.0 or d1_4 < 30.0) or (lo0 < 25.0) or (d1_0 < 13.0 or d1_1 < 13.0 or d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0 or d1_5 < 13.0 or d1_6 < 13.0) or ((not S0 == 0) and (not S0 == 5) and (not S0 == 6)))):
                 decider, F = 'Avoid', v0
-                best = _select(F)
+                best = select(F, FRONT_ORDER)
+                best = -1 if best is None else best
             elif ON1[m] and (((d1_2 < 30.0 or d1_3 < 30.0 or d1_4 < 30.0) or (lo0 < 25.0) or (d1_0 < 13.0 or d1_1 < 13.0 or d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0 or d1_5 < 13.0 or d1_6 < 13.0) or (not S1 == 0))):
                 decider, F = 'Dodge', v1
-                best = _select(F)
+                best = select(F, FRONT_ORDER)
+                best = -1 if best is None else best
             elif ((lv3 != (0, 0, 0, 0, 0, 0, 0))):
                 decider, F = 'Beacon', v3
-                best = _select(F)
+                best = select(F, FRONT_ORDER)
+                best = -1 if best is None else best
             elif ON2[m]:
                 decider, F = 'Compass', v2
-                best = _select(F)
+                best = select(F, FRONT_ORDER)
+                best = -1 if best is None else best
         if self.complete:
             best = -1
         # ---- Table 1 and the strides
@@ -1122,7 +1098,7 @@ class Controller(ControllerState):
         self.strides = AFTER[command][sl][sr]
         if events:
             if not self.complete:
-                self._advance(events)
+                self.advance(events, 'reached')
             self.pending = frozenset(e['event'] for e in events)
         else:
             self.pending = NOTHING

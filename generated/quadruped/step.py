@@ -11,33 +11,18 @@ module's state, v<module> its vector, F the combined potentials, m the mode.
 """
 
 from . import tables as _t
-from .tables import (COMMANDS, DIRECTIONS, FRONT_ORDER, GUARDED, MISSION, MODES, MODES_ON, NEAREST,
-    STOP, strongest)
+from .pf import select
+from .tables import (COMMANDS, DIRECTIONS, FRONT_ORDER, GUARDED, MODES, MODES_ON, NEAREST, STOP,
+    strongest)
 from .tick import (LARGEST, NOTHING, NUMBERS, ControllerState, Decision, classify, compass_degrees,
-    no_reading, receivers)
+    held_for, no_reading, receivers)
 
 _new = object.__new__
-
-
-def _held(counters, j, ok, ticks):
-    """`for N ticks`: count the ticks in a row the guard held; true from the N-th."""
-    n = counters[j] = counters[j] + 1 if ok else 0
-    return n >= ticks
 
 
 def _plain(readings):
     """A mapping's readings as a plain dict, looked up the way the reference looks them up."""
     return {name: readings[name] for name, *_ in _t.SENSORS if name in readings}
-
-
-def _select(potentials):
-    """The largest F(i), ties to the direction nearest the front; -1 if all are negative."""
-    top = max(potentials)
-    if top < 0:
-        return -1
-    for i in FRONT_ORDER:
-        if potentials[i] == top:
-            return i
 
 
 MODE_TRANSITION_COUNT = (2, 2, 1)
@@ -228,19 +213,6 @@ class Controller(ControllerState):
         self.states = (0, 0, 0)
         self.strides = (5, 5)
 
-    def _advance(self, events):
-        """A goal event at the leg's landmark ends the leg, or the mission."""
-        target = self.target
-        for e in list(events):
-            if e["event"] == MISSION[2] and e["id"] == target and target is not None:
-                if self.leg + 2 >= len(self.route):
-                    self.complete = True
-                    events.append({"event": "complete", "source": "mission", "id": target})
-                else:
-                    self.leg += 1
-                    events.append({"event": "leg", "source": "mission", "id": target})
-                break
-
     def step(self, readings):
         """One control tick: docs/language.md, "Semantics"; runtime/engine.py does the same by table."""
         if type(readings) is not dict:
@@ -279,7 +251,7 @@ class Controller(ControllerState):
             p2 = None
             b2 = -1
         else:
-            lv2, ids = receivers('ir', r, 7, self.target if MISSION is not None else None)
+            lv2, ids = receivers('ir', r, 7, self.target)
             l2_0, l2_1, l2_2, l2_3, l2_4, l2_5, l2_6 = lv2
             best = strongest(2, lv2) if any(lv2) else None
             p2 = None if best is None else (GUARDED[2][best][0], ids[best])   # (direction, landmark)
@@ -367,7 +339,7 @@ class Controller(ControllerState):
                     elif (d0_1 < 50.0 and d0_5 < 50.0):
                         S0 = 3   # WallR -> Narrow
                         self.counters[0] = [0, 0, 0, 0]
-                    elif _held(C, 4, d0_1 >= 50.0, 12):
+                    elif held_for(C, 4, d0_1 >= 50.0, 12):
                         S0 = 0   # WallR -> Avoid
                         self.counters[0] = [0, 0, 0, 0, 0, 0]
                 else:
@@ -384,7 +356,7 @@ class Controller(ControllerState):
                     elif (d0_1 < 50.0 and d0_5 < 50.0):
                         S0 = 3   # WallL -> Narrow
                         self.counters[0] = [0, 0, 0, 0]
-                    elif _held(C, 4, d0_5 >= 50.0, 12):
+                    elif held_for(C, 4, d0_5 >= 50.0, 12):
                         S0 = 0   # WallL -> Avoid
                         self.counters[0] = [0, 0, 0, 0, 0, 0]
             else:
@@ -846,13 +818,16 @@ class Controller(ControllerState):
             best, decider, F = -1, None, NEGATIVE
             if ON0[m] and (((d0_1 < 30.0 or d0_2 < 30.0 or d0_3 < 30.0 or d0_4 < 30.0 or d0_5 < 30.0) or S0 == 4 or S0 == 5 or S0 == 6)):
                 decider, F = 'Avoid', v0
-                best = _select(F)
+                best = select(F, FRONT_ORDER)
+                best = -1 if best is None else best
             elif ((lv2 != (0, 0, 0, 0, 0, 0, 0))):
                 decider, F = 'LMnavi', v2
-                best = _select(F)
+                best = select(F, FRONT_ORDER)
+                best = -1 if best is None else best
             elif ON1[m]:
                 decider, F = 'Compass', v1
-                best = _select(F)
+                best = select(F, FRONT_ORDER)
+                best = -1 if best is None else best
         if self.complete:
             best = -1
         # ---- Table 1 and the strides
@@ -860,7 +835,7 @@ class Controller(ControllerState):
         self.strides = AFTER[command][sl][sr]
         if events:
             if not self.complete:
-                self._advance(events)
+                self.advance(events, 'goal')
             self.pending = frozenset(e['event'] for e in events)
         else:
             self.pending = NOTHING

@@ -11,31 +11,16 @@ module's state, v<module> its vector, F the combined potentials, m the mode.
 """
 
 from . import tables as _t
-from .tables import COMMANDS, DIRECTIONS, FRONT_ORDER, MISSION, MODES, MODES_ON, STOP
-from .tick import NOTHING, NUMBERS, ControllerState, Decision, classify, no_reading
+from .pf import select
+from .tables import COMMANDS, DIRECTIONS, FRONT_ORDER, MODES, MODES_ON, STOP
+from .tick import NOTHING, NUMBERS, ControllerState, Decision, classify, held_for, no_reading
 
 _new = object.__new__
-
-
-def _held(counters, j, ok, ticks):
-    """`for N ticks`: count the ticks in a row the guard held; true from the N-th."""
-    n = counters[j] = counters[j] + 1 if ok else 0
-    return n >= ticks
 
 
 def _plain(readings):
     """A mapping's readings as a plain dict, looked up the way the reference looks them up."""
     return {name: readings[name] for name, *_ in _t.SENSORS if name in readings}
-
-
-def _select(potentials):
-    """The largest F(i), ties to the direction nearest the front; -1 if all are negative."""
-    top = max(potentials)
-    if top < 0:
-        return -1
-    for i in FRONT_ORDER:
-        if potentials[i] == top:
-            return i
 
 
 MODE_TRANSITION_COUNT = (2, 2, 1)
@@ -100,19 +85,6 @@ class Controller(ControllerState):
         self.states = (0, 0, 0)
         self.strides = (3, 3)
 
-    def _advance(self, events):
-        """A goal event at the leg's landmark ends the leg, or the mission."""
-        target = self.target
-        for e in list(events):
-            if e["event"] == MISSION[2] and e["id"] == target and target is not None:
-                if self.leg + 2 >= len(self.route):
-                    self.complete = True
-                    events.append({"event": "complete", "source": "mission", "id": target})
-                else:
-                    self.leg += 1
-                    events.append({"event": "leg", "source": "mission", "id": target})
-                break
-
     def step(self, readings):
         """One control tick: docs/language.md, "Semantics"; runtime/engine.py does the same by table."""
         if type(readings) is not dict:
@@ -172,7 +144,7 @@ class Controller(ControllerState):
             if m == 0:
                 # Explore, wheeled.pf:209
                 mc = self.mode_counters
-                if _held(mc, 0, (d0_1 < 25.0 and d0_2 < 25.0 and d0_3 < 25.0), 3):
+                if held_for(mc, 0, (d0_1 < 25.0 and d0_2 < 25.0 and d0_3 < 25.0), 3):
                     nxt, ev = 2, None   # -> Trapped
                 elif 'lost' in pending:
                     nxt, ev = 1, 'lost'   # -> Roam
@@ -181,7 +153,7 @@ class Controller(ControllerState):
             elif m == 1:
                 # Roam, wheeled.pf:214
                 mc = self.mode_counters
-                if _held(mc, 0, (d0_1 < 25.0 and d0_2 < 25.0 and d0_3 < 25.0), 3):
+                if held_for(mc, 0, (d0_1 < 25.0 and d0_2 < 25.0 and d0_3 < 25.0), 3):
                     nxt, ev = 2, None   # -> Trapped
                 elif d0_2 < 50.0:
                     nxt, ev = 0, None   # -> Explore
@@ -242,12 +214,12 @@ class Controller(ControllerState):
                     self.counters[0] = [0, 0, 0, 0]
             elif S0 == 3:
                 C = self.counters[0]
-                if _held(C, 0, (not (((d0_1 < 25.0 or d0_2 < 25.0 or d0_3 < 25.0) or (lo2 < 25.0)) and ((lo0 < 14.0) or (lo1 < 14.0) or (lo2 < 25.0) or (d0_0 < 25.0 and d0_4 < 25.0)))), 2):
+                if held_for(C, 0, (not (((d0_1 < 25.0 or d0_2 < 25.0 or d0_3 < 25.0) or (lo2 < 25.0)) and ((lo0 < 14.0) or (lo1 < 14.0) or (lo2 < 25.0) or (d0_0 < 25.0 and d0_4 < 25.0)))), 2):
                     S0 = 2   # BackLeft -> TurnLeft
                     self.counters[0] = [0, 0, 0]
             else:
                 C = self.counters[0]
-                if _held(C, 0, (not (((d0_1 < 25.0 or d0_2 < 25.0 or d0_3 < 25.0) or (lo2 < 25.0)) and ((lo0 < 14.0) or (lo1 < 14.0) or (lo2 < 25.0) or (d0_0 < 25.0 and d0_4 < 25.0)))), 2):
+                if held_for(C, 0, (not (((d0_1 < 25.0 or d0_2 < 25.0 or d0_3 < 25.0) or (lo2 < 25.0)) and ((lo0 < 14.0) or (lo1 < 14.0) or (lo2 < 25.0) or (d0_0 < 25.0 and d0_4 < 25.0)))), 2):
                     S0 = 1   # BackRight -> TurnRight
                     self.counters[0] = [0, 0, 0]
         # the vector of the state it is in now, and its events
@@ -386,7 +358,7 @@ class Controller(ControllerState):
                     if d0_0 < 50.0:
                         S1 = 1   # Lost -> Follow
                         self.counters[1] = [0, 0]
-                    elif _held(C, 1, (d0_0 >= 50.0), 8):
+                    elif held_for(C, 1, (d0_0 >= 50.0), 8):
                         S1 = 4   # Lost -> Corner
                         self.counters[1] = [0, 0]
                 elif S1 == 4:
@@ -394,7 +366,7 @@ class Controller(ControllerState):
                     if d0_0 < 50.0:
                         S1 = 1   # Corner -> Follow
                         self.counters[1] = [0, 0]
-                    elif _held(C, 1, (d0_0 >= 50.0), 12):
+                    elif held_for(C, 1, (d0_0 >= 50.0), 12):
                         S1 = 5   # Corner -> GiveUp
                         self.counters[1] = [0]
                 else:
@@ -500,13 +472,16 @@ class Controller(ControllerState):
             best, decider, F = -1, None, NEGATIVE
             if (((d0_1 < 25.0 or d0_2 < 25.0 or d0_3 < 25.0) or (lo2 < 25.0) or ((lo0 < 14.0) or (lo1 < 14.0)) or S0 == 2 or S0 == 1 or S0 == 3 or S0 == 4)):
                 decider, F = 'Avoid', v0
-                best = _select(F)
+                best = select(F, FRONT_ORDER)
+                best = -1 if best is None else best
             elif ON1[m] and ((not S1 == 0)):
                 decider, F = 'WallFollow', v1
-                best = _select(F)
+                best = select(F, FRONT_ORDER)
+                best = -1 if best is None else best
             elif ON2[m]:
                 decider, F = 'Wander', v2
-                best = _select(F)
+                best = select(F, FRONT_ORDER)
+                best = -1 if best is None else best
         if self.complete:
             best = -1
         # ---- Table 1 and the strides

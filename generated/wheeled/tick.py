@@ -17,7 +17,6 @@ from bisect import bisect_right
 
 
 NOTHING = frozenset()          # no events pending
-ABSENT = object()              # a sensor with no reading
 NUMBERS = frozenset((int, float))
 LARGEST = 10 ** 9              # no bearing or distance a robot reads is larger: a bigger number is an error
 
@@ -111,6 +110,25 @@ class ControllerState:
         if len(r) < 2 or self.complete:
             return None
         return self.bearings.get(f"{r[self.leg]}-{r[self.leg + 1]}")
+
+    def advance(self, events, goal_event: str) -> None:
+        """A goal event at the leg's landmark ends the leg (`leg`), or the mission (`complete`)."""
+        target = self.target
+        for e in list(events):
+            if e["event"] == goal_event and e["id"] == target and target is not None:
+                if self.leg + 2 >= len(self.route):
+                    self.complete = True
+                    events.append({"event": "complete", "source": "mission", "id": target})
+                else:
+                    self.leg += 1
+                    events.append({"event": "leg", "source": "mission", "id": target})
+                break
+
+
+def held_for(counters, j, ok, ticks) -> bool:
+    """`for N ticks`: count in counters[j] the ticks in a row the guard held; true from the N-th."""
+    n = counters[j] = counters[j] + 1 if ok else 0
+    return n >= ticks
 
 
 # ---------------------------------------------------------------- readings

@@ -11,6 +11,7 @@ pfc did not generate is never overwritten.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import keyword
@@ -55,7 +56,9 @@ def _py(value) -> str:
     return pprint.pformat(value, width=100, compact=True, sort_dicts=False)
 
 
+@functools.lru_cache(maxsize=None)
 def _environment() -> jinja2.Environment:
+    """One per process: the checks render tables.py for every spec they judge."""
     env = jinja2.Environment(loader=jinja2.PackageLoader("pfc.codegen", "templates"),
                              undefined=jinja2.StrictUndefined, trim_blocks=True, lstrip_blocks=True,
                              keep_trailing_newline=True, autoescape=False)
@@ -122,9 +125,6 @@ def load_controller(low):
     return _in_process(low, "tables", "step").Controller
 
 
-_TEMPLATE_CACHE: dict = {}
-
-
 def _in_process(low, *modules):
     """Render and import the package's generated modules (the runtime ones are pfc's own), as
     one package; the last one is returned."""
@@ -133,11 +133,8 @@ def _in_process(low, *modules):
 
     from ..runtime import pf, tick
 
-    env = _TEMPLATE_CACHE.get("env")
-    if env is None:
-        env = _TEMPLATE_CACHE["env"] = _environment()
     header = "# compiled in process by pfc"
-    texts = {"tables": env.get_template("tables.py.j2").render(
+    texts = {"tables": _environment().get_template("tables.py.j2").render(
         {"L": low, "header": header, "package": "", "example": ""})}
     if "step" in modules:
         texts["step"] = specialise(low, header)

@@ -23,6 +23,7 @@ it on every bundled spec, on random and simulated readings, and on the fuzzers' 
 
 from __future__ import annotations
 
+import contextlib
 import pprint
 import re
 import textwrap
@@ -240,7 +241,8 @@ class _Specialiser:
                     c(f"p{k} = None")
                     c(f"b{k} = -1")
                 with c.block("else:"):
-                    c(f"lv{k}, ids = receivers({name!r}, r, {count}, self.target if MISSION is not None else None)")
+                    target = "self.target" if L.mission is not None else "None"   # only a leg's landmark counts
+                    c(f"lv{k}, ids = receivers({name!r}, r, {count}, {target})")
                     c(f"{', '.join(levels)}{',' if count == 1 else ''} = lv{k}")
                     c(f"best = strongest({k}, lv{k}) if any(lv{k}) else None")
                     c(f"p{k} = None if best is None else (GUARDED[{k}][best][0], ids[best])   # (direction, landmark)")
@@ -278,7 +280,7 @@ class _Specialiser:
                     cond = " and ".join(x for x in (f"{event!r} in pending" if event else "",
                                                     self.guard(g) if g is not None else "") if x) or "True"
                     if ticks:
-                        cond = f"_held(mc, {j}, {cond}, {ticks})"
+                        cond = f"held_for(mc, {j}, {cond}, {ticks})"
                     fired.append((cond, [f"nxt, ev = {target}, {event!r}   # -> {L.modes[target]['name']}"]))
                 self.chain(fired, ["break"])
             self.dispatch("m", len(L.modes), branch)
@@ -345,9 +347,11 @@ class _Specialiser:
         mod = L.modules[k]
         on_everywhere = all(k in md["on"] for md in L.modes)
         c(f"# ---- {mod['name']}, {mod['src']}")
-        head = None if on_everywhere else c.block(f"if ON{k}[m]:")
-        if head is not None:
-            head.__enter__()
+        with contextlib.nullcontext() if on_everywhere else c.block(f"if ON{k}[m]:"):
+            self.module_body(k)
+
+    def module_body(self, k: int):
+        c, mod = self.code, self.L.modules[k]
         if self.uses_held[k]:
             c("H = self.held")
         if any(st["transitions"] for st in mod["states"]):
@@ -362,7 +366,7 @@ class _Specialiser:
                 for j, (target, g, ticks) in enumerate(st["transitions"]):
                     cond = self.guard(g)
                     if ticks:
-                        cond = f"_held(C, {j}, {cond}, {ticks})"
+                        cond = f"held_for(C, {j}, {cond}, {ticks})"
                     body = [f"S{k} = {target}   # {st['name']} -> {mod['states'][target]['name']}"]
                     if self.uses_held[k]:
                         body.append(f"H[{k}] = 0")
@@ -376,8 +380,6 @@ class _Specialiser:
             c(f"H[{k}] += 1")
         c("# the vector of the state it is in now, and its events")
         self.dispatch(f"S{k}", len(mod["states"]), lambda p: self.vector(k, p))
-        if head is not None:
-            head.__exit__()
 
     def vector(self, k: int, p: int):
         c, L = self.code, self.L
@@ -481,7 +483,8 @@ class _Specialiser:
                 on_everywhere = all(k in md["on"] for md in L.modes)
                 cond = " and ".join(x for x in ("" if on_everywhere else f"ON{k}[m]",
                                                 f"({self.guard(g)})" if g is not None else "") if x) or "True"
-                cases.append((cond, [f"decider, F = {L.modules[k]['name']!r}, v{k}", "best = _select(F)"]))
+                cases.append((cond, [f"decider, F = {L.modules[k]['name']!r}, v{k}",
+                                     "best = select(F, FRONT_ORDER)", "best = -1 if best is None else best"]))
             self.chain(cases, [])
         with c.block("if self.complete:"):
             c("best = -1")
@@ -529,7 +532,7 @@ class _Specialiser:
         with c.block("if events:"):
             if L.mission is not None:
                 with c.block("if not self.complete:"):
-                    c("self._advance(events)")
+                    c(f"self.advance(events, {L.mission['advance']!r})")
             c("self.pending = frozenset(e['event'] for e in events)")
         with c.block("else:"):
             c("self.pending = NOTHING")
@@ -570,11 +573,11 @@ def _in_cm(x: str, thresholds, op: str, n: int) -> str:
 
 
 # what step.py may import; each name only where the code uses it
-_IMPORTS = (("pf", ("strides_after",)),
+_IMPORTS = (("pf", ("select", "strides_after")),
             ("tables", ("COMMANDS", "DIRECTIONS", "EFFECTS", "FRONT_ORDER", "GUARDED", "MISSION", "MODES",
                         "MODES_ON", "NEAREST", "STOP", "strongest")),
             ("tick", ("LARGEST", "NOTHING", "NUMBERS", "ControllerState", "Decision", "classify",
-                      "compass_degrees", "no_reading", "receivers")))
+                      "compass_degrees", "held_for", "no_reading", "receivers")))
 
 
 def _imports(code: str) -> str:
@@ -611,25 +614,9 @@ _HELPERS = '''
 _new = object.__new__
 
 
-def _held(counters, j, ok, ticks):
-    """`for N ticks`: count the ticks in a row the guard held; true from the N-th."""
-    n = counters[j] = counters[j] + 1 if ok else 0
-    return n >= ticks
-
-
 def _plain(readings):
     """A mapping's readings as a plain dict, looked up the way the reference looks them up."""
     return {name: readings[name] for name, *_ in _t.SENSORS if name in readings}
-
-
-def _select(potentials):
-    """The largest F(i), ties to the direction nearest the front; -1 if all are negative."""
-    top = max(potentials)
-    if top < 0:
-        return -1
-    for i in FRONT_ORDER:
-        if potentials[i] == top:
-            return i
 
 
 '''
@@ -647,18 +634,5 @@ _CLASS = '''class Controller(ControllerState):
         self._potential = self.arbiter == "potential"
         self.states = ({initial})
         self.strides = {start}
-
-    def _advance(self, events):
-        """A goal event at the leg's landmark ends the leg, or the mission."""
-        target = self.target
-        for e in list(events):
-            if e["event"] == MISSION[2] and e["id"] == target and target is not None:
-                if self.leg + 2 >= len(self.route):
-                    self.complete = True
-                    events.append({{"event": "complete", "source": "mission", "id": target}})
-                else:
-                    self.leg += 1
-                    events.append({{"event": "leg", "source": "mission", "id": target}})
-                break
 
 '''

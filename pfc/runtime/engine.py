@@ -20,7 +20,8 @@ Bad readings raise ValueError before any state changes: the run loop then stops 
 from __future__ import annotations
 
 from .pf import combine_all, select, strides_after
-from .tick import NOTHING, ControllerState, classify, decision, compass_degrees, no_reading, receivers
+from .tick import (NOTHING, ControllerState, classify, compass_degrees, decision, held_for, no_reading,
+                   receivers)
 
 
 class Engine(ControllerState):
@@ -79,8 +80,7 @@ class Engine(ControllerState):
             for j, (target, event, guard, ticks) in enumerate(t.MODE_TRANSITIONS[self.mode]):
                 ok = (event is None or event in pending) and (guard is None or guard(lv, states))
                 if ticks:
-                    self.mode_counters[j] = self.mode_counters[j] + 1 if ok else 0
-                    ok = self.mode_counters[j] >= ticks
+                    ok = held_for(self.mode_counters, j, ok, ticks)
                 if ok:
                     if visited is None:         # sets only once a transition fires: rare
                         visited = {self.mode}
@@ -103,8 +103,7 @@ class Engine(ControllerState):
             for j, (target, guard, ticks) in enumerate(self.transitions[k][s]):
                 ok = guard(lv, states)
                 if ticks:
-                    counters[j] = counters[j] + 1 if ok else 0
-                    ok = counters[j] >= ticks
+                    ok = held_for(counters, j, ok, ticks)
                 if ok:
                     s = states[k] = target
                     self.held[k] = 0
@@ -146,16 +145,7 @@ class Engine(ControllerState):
 
         # 6. the mission
         if events and t.MISSION is not None and not self.complete:
-            target = self.target
-            for e in list(events):
-                if e["event"] == t.MISSION[2] and e["id"] == target and target is not None:
-                    if self.leg + 2 >= len(self.route):
-                        self.complete = True
-                        events.append({"event": "complete", "source": "mission", "id": target})
-                    else:
-                        self.leg += 1
-                        events.append({"event": "leg", "source": "mission", "id": target})
-                    break
+            self.advance(events, t.MISSION[2])
         self.pending = frozenset(e["event"] for e in events) if events else NOTHING
 
         return decision((t, t.COMMANDS[command], None if best is None else t.DIRECTIONS[best],

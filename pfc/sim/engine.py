@@ -26,7 +26,7 @@ import sys
 import tempfile
 from dataclasses import dataclass
 
-from .geometry import Grid, body_point, cast_rays, clearance, direction, footprint_hits, point_segment
+from .geometry import Grid, body_point, boxed_within, cast_rays, clearance, direction, footprint_hits, point_segment
 from .world import World
 
 MARGIN = 20.0      # cm the robot may move before the nearby walls are looked up again
@@ -331,13 +331,9 @@ class Simulation:
             return                  # it touched something already: the minimum cannot fall further
         # only walls whose distance from the centre, less the footprint's half diagonal, is
         # below the minimum so far can lower it; usually there are none, or one
-        x, y, reach, lim = self.x, self.y, self.reach, self.min_clear + self.reach
-        # a wall whose bounding box is farther than `lim` along an axis is farther than that
-        # whole: comparisons spare most of the distance computations
-        close = [s for s in near
-                 if not ((s[0] - x > lim and s[2] - x > lim) or (x - s[0] > lim and x - s[2] > lim)
-                         or (s[1] - y > lim and s[3] - y > lim) or (y - s[1] > lim and y - s[3] > lim))
-                 and point_segment(x, y, *s) - reach < self.min_clear]
+        # a wall whose bounding box is already farther than the minimum cannot lower it
+        close = [s for s in boxed_within(near, self.x, self.y, self.min_clear + self.reach)
+                 if point_segment(self.x, self.y, *s) - self.reach < self.min_clear]
         if close:
             self.min_clear = min(self.min_clear, clearance(close, self.x, self.y, self.heading, self.footprint))
 

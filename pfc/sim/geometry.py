@@ -108,14 +108,21 @@ def _inside_any(x: float, y: float, obstacles, boxes) -> bool:
                for ob, (x0, y0, x1, y1) in zip(obstacles, boxes))
 
 
+def boxed_within(segments, x: float, y: float, r: float) -> list:
+    """The segments whose bounding boxes come within `r` of (x, y) along both axes: a segment
+    farther than that along one axis is farther than `r` whole. (Comparisons: min() and max()
+    cost more.)"""
+    lo_x, hi_x, lo_y, hi_y = x - r, x + r, y - r, y + r
+    return [s for s in segments
+            if not ((s[0] > hi_x and s[2] > hi_x) or (s[0] < lo_x and s[2] < lo_x)
+                    or (s[1] > hi_y and s[3] > hi_y) or (s[1] < lo_y and s[3] < lo_y))]
+
+
 def footprint_hits(segments, obstacles, x: float, y: float, heading: float, size, front=None, boxes=()) -> bool:
     """Does the footprint at this pose touch a segment, or sit inside an obstacle? `boxes`, the
     obstacles' bounding boxes if given, spare testing the obstacles far from the centre."""
     reach = math.hypot(*size) / 2               # no segment farther than this from the centre can touch
-    lo_x, hi_x, lo_y, hi_y = x - reach, x + reach, y - reach, y + reach
-    close = [s for s in segments       # bounding box within reach (comparisons: min() and max() cost more)
-             if not ((s[0] > hi_x and s[2] > hi_x) or (s[0] < lo_x and s[2] < lo_x)
-                     or (s[1] > hi_y and s[3] > hi_y) or (s[1] < lo_y and s[3] < lo_y))]
+    close = boxed_within(segments, x, y, reach)
     if not close:
         return _inside_any(x, y, obstacles, boxes)
     box = corners(x, y, heading, size, front)
