@@ -191,6 +191,8 @@ def _bad_readings(tables):
             for bad in (0, {}, {"beam": "wide"}, {"beam": "wide", "id": True}, {"beam": "far", "id": 1},
                         {"beam": "short", "id": 1.0}, [{"beam": "wide", "id": 1}, 7], "S1"):
                 out.append(edit([bad] + quiet[1:]))
+                # after well-formed frames, of the leg's landmark and of another
+                out.append(edit([{"beam": "short", "id": 1}, {"beam": "wide", "id": 3}] + quiet[2:-1] + [bad]))
             out += [edit(quiet[:-1]), edit(quiet + [None]), edit(None), edit("x" * count)]
     return out, good
 
@@ -227,9 +229,20 @@ def test_a_dict_subclass_and_list_subclasses_are_read_as_the_reference_reads_the
 
     class Distances(list):
         pass
-    for _ in range(200):
+
+    class Frame(dict):
+        pass
+
+    class Landmark(int):
+        pass
+
+    def odd(frame):       # a receiver's frame as a dict subclass, or its ID as an int subclass
+        if not isinstance(frame, dict):
+            return frame
+        return rng.choice([Frame(frame), dict(frame, id=Landmark(frame["id"])), frame])
+    for _ in range(300):
         r = random_reading(pair[0].TABLES, rng)
-        r = Readings(r, dist=Distances(r["dist"]), ir=tuple(r["ir"]))
+        r = Readings(r, dist=Distances(r["dist"]), ir=tuple(odd(x) for x in r["ir"]))
         same((a, a.step(r)), (b, b.step(r)), r)
 
 

@@ -14,8 +14,8 @@ from . import tables as _t
 from .pf import select
 from .tables import (COMMANDS, DIRECTIONS, FRONT_ORDER, GUARDED, MODES, MODES_ON, NEAREST, STOP,
     strongest)
-from .tick import (LARGEST, NOTHING, NUMBERS, ControllerState, Decision, classify, compass_degrees,
-    held_for, no_reading, receivers)
+from .tick import (NOTHING, NUMBERS, ControllerState, Decision, beam_level, classify,
+    compass_degrees, held_for, no_reading, receivers)
 
 _new = object.__new__
 
@@ -144,11 +144,14 @@ class Controller(ControllerState):
         if (type(r) is not list and type(r) is not tuple) or len(r) != 2:
             classify('skim', r, 2, (25,))   # raises as the reference does
         d0_0, d0_1 = r
-        if not {type(d0_0), type(d0_1)} <= NUMBERS:
-            classify('skim', r, 2, (25,))   # raises the reference's error
+        if not (type(d0_0) is float and type(d0_1) is float):
+            # the drivers' and the simulator's readings are floats; a user's may be ints
+            if not {type(d0_0), type(d0_1)} <= NUMBERS:
+                classify('skim', r, 2, (25,))   # raises the reference's error
         if not (0.0 <= d0_0 < 1e9 and 0.0 <= d0_1 < 1e9):
             classify('skim', r, 2, (25,))   # raises the reference's error
-        lo0 = min(r)   # the nearest: tests of every element compare it
+        # the nearest: tests of every element compare it (pairwise: cheaper than min())
+        lo0 = d0_0 if d0_0 < d0_1 else d0_1
         # dist, common/paper_frame.pf:24
         try:
             r = readings['dist']
@@ -157,8 +160,10 @@ class Controller(ControllerState):
         if (type(r) is not list and type(r) is not tuple) or len(r) != 8:
             classify('dist', r, 8, (13, 15, 30, 50))   # raises as the reference does
         d1_0, d1_1, d1_2, d1_3, d1_4, d1_5, d1_6, d1_7 = r
-        if not {type(d1_0), type(d1_1), type(d1_2), type(d1_3), type(d1_4), type(d1_5), type(d1_6), type(d1_7)} <= NUMBERS:
-            classify('dist', r, 8, (13, 15, 30, 50))   # raises the reference's error
+        if not (type(d1_0) is float and type(d1_1) is float and type(d1_2) is float and type(d1_3) is float and type(d1_4) is float and type(d1_5) is float and type(d1_6) is float and type(d1_7) is float):
+            # the drivers' and the simulator's readings are floats; a user's may be ints
+            if not {type(d1_0), type(d1_1), type(d1_2), type(d1_3), type(d1_4), type(d1_5), type(d1_6), type(d1_7)} <= NUMBERS:
+                classify('dist', r, 8, (13, 15, 30, 50))   # raises the reference's error
         if not (0.0 <= d1_0 < 1e9 and 0.0 <= d1_1 < 1e9 and 0.0 <= d1_2 < 1e9 and 0.0 <= d1_3 < 1e9 and 0.0 <= d1_4 < 1e9 and 0.0 <= d1_5 < 1e9 and 0.0 <= d1_6 < 1e9 and 0.0 <= d1_7 < 1e9):
             classify('dist', r, 8, (13, 15, 30, 50))   # raises the reference's error
         # heading, common/paper_frame.pf:35
@@ -166,7 +171,7 @@ class Controller(ControllerState):
             r = readings['heading']
         except KeyError:
             raise no_reading('heading') from None
-        if type(r) not in NUMBERS or not -LARGEST < r < LARGEST:
+        if type(r) not in NUMBERS or not -1e9 < r < 1e9:   # the largest reading, exactly
             compass_degrees('heading', r)   # raises the reference's error
         h2 = round(r) % 360
         # ir, common/paper_frame.pf:38
@@ -174,12 +179,60 @@ class Controller(ControllerState):
             r = readings['ir']
         except KeyError:
             raise no_reading('ir') from None
-        if (type(r) is list or type(r) is tuple) and len(r) == 7 and r[0] is None and r[1] is None and r[2] is None and r[3] is None and r[4] is None and r[5] is None and r[6] is None:
-            l3_0 = l3_1 = l3_2 = l3_3 = l3_4 = l3_5 = l3_6 = 0   # nothing received: the common case
-            lv3 = (0, 0, 0, 0, 0, 0, 0)
-            p3 = None
-            b3 = -1
-        else:
+        lv3 = None
+        if (type(r) is list or type(r) is tuple) and len(r) == 7:
+            r3_0, r3_1, r3_2, r3_3, r3_4, r3_5, r3_6 = r
+            if r3_0 is None and r3_1 is None and r3_2 is None and r3_3 is None and r3_4 is None and r3_5 is None and r3_6 is None:
+                l3_0 = l3_1 = l3_2 = l3_3 = l3_4 = l3_5 = l3_6 = 0   # nothing received: the common case
+                lv3 = (0, 0, 0, 0, 0, 0, 0)
+                p3 = None
+                b3 = -1
+            else:
+                t = self.target
+                l3_0 = 0 if r3_0 is None else beam_level(r3_0, t)
+                l3_1 = 0 if r3_1 is None else beam_level(r3_1, t)
+                l3_2 = 0 if r3_2 is None else beam_level(r3_2, t)
+                l3_3 = 0 if r3_3 is None else beam_level(r3_3, t)
+                l3_4 = 0 if r3_4 is None else beam_level(r3_4, t)
+                l3_5 = 0 if r3_5 is None else beam_level(r3_5, t)
+                l3_6 = 0 if r3_6 is None else beam_level(r3_6, t)
+                lv3 = (l3_0, l3_1, l3_2, l3_3, l3_4, l3_5, l3_6)
+                if -1 in lv3:
+                    lv3 = None
+                else:
+                    # the strongest beam names the landmark, the first of equals in front order
+                    if l3_3 == 2:
+                        p3 = (0, r3_3['id'])   # ir[3], F
+                    elif l3_2 == 2:
+                        p3 = (0, r3_2['id'])   # ir[2], F
+                    elif l3_4 == 2:
+                        p3 = (0, r3_4['id'])   # ir[4], F
+                    elif l3_1 == 2:
+                        p3 = (7, r3_1['id'])   # ir[1], FR
+                    elif l3_5 == 2:
+                        p3 = (1, r3_5['id'])   # ir[5], FL
+                    elif l3_0 == 2:
+                        p3 = (6, r3_0['id'])   # ir[0], R
+                    elif l3_6 == 2:
+                        p3 = (2, r3_6['id'])   # ir[6], L
+                    elif l3_3 == 1:
+                        p3 = (0, r3_3['id'])   # ir[3], F
+                    elif l3_2 == 1:
+                        p3 = (0, r3_2['id'])   # ir[2], F
+                    elif l3_4 == 1:
+                        p3 = (0, r3_4['id'])   # ir[4], F
+                    elif l3_1 == 1:
+                        p3 = (7, r3_1['id'])   # ir[1], FR
+                    elif l3_5 == 1:
+                        p3 = (1, r3_5['id'])   # ir[5], FL
+                    elif l3_0 == 1:
+                        p3 = (6, r3_0['id'])   # ir[0], R
+                    elif l3_6 == 1:
+                        p3 = (2, r3_6['id'])   # ir[6], L
+                    else:
+                        p3 = None
+                    b3 = -1 if p3 is None else p3[0]
+        if lv3 is None:
             lv3, ids = receivers('ir', r, 7, self.target)
             l3_0, l3_1, l3_2, l3_3, l3_4, l3_5, l3_6 = lv3
             best = strongest(3, lv3) if any(lv3) else None
@@ -335,13 +388,9 @@ class Controller(ControllerState):
                         x7 = (x7 + -5 if x7 >= -5 else -10) if x7 <= 0 else -5
                     if (lo0 < 25.0):
                         x0 = (x0 + -5 if x0 >= -5 else -10) if x0 <= 0 else -5
-                    if (lo0 < 25.0):
                         x1 = (x1 + -5 if x1 >= -5 else -10) if x1 <= 0 else -5
-                    if (lo0 < 25.0):
                         x2 = (x2 + -5 if x2 >= -5 else -10) if x2 <= 0 else -5
-                    if (lo0 < 25.0):
                         x6 = (x6 + -5 if x6 >= -5 else -10) if x6 <= 0 else -5
-                    if (lo0 < 25.0):
                         x7 = (x7 + -5 if x7 >= -5 else -10) if x7 <= 0 else -5
                     if (d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0):
                         x0 = (x0 + -5 if x0 >= -5 else -10) if x0 <= 0 else -5
@@ -349,7 +398,6 @@ class Controller(ControllerState):
                         x1 = (x1 + -5 if x1 >= -5 else -10) if x1 <= 0 else -5
                     if (d1_0 < 13.0 or d1_1 < 13.0 or d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0 or d1_5 < 13.0 or d1_6 < 13.0):
                         x2 = (x2 + -5 if x2 >= -5 else -10) if x2 <= 0 else -5
-                    if (d1_0 < 13.0 or d1_1 < 13.0 or d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0 or d1_5 < 13.0 or d1_6 < 13.0):
                         x6 = (x6 + -5 if x6 >= -5 else -10) if x6 <= 0 else -5
                     if (d1_0 < 13.0 or d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0 or d1_6 < 13.0):
                         x7 = (x7 + -5 if x7 >= -5 else -10) if x7 <= 0 else -5
@@ -363,15 +411,12 @@ class Controller(ControllerState):
                     x7 = -10 if (d1_1 < 30.0 or d1_2 < 30.0 or d1_3 < 30.0 or d1_4 < 30.0) else -5
                     if (lo0 < 25.0):
                         x0 = (x0 + -5 if x0 >= -5 else -10) if x0 <= 0 else -5
-                    if (lo0 < 25.0):
                         x1 = (x1 + -5 if x1 >= -5 else -10) if x1 <= 0 else -5
-                    if (lo0 < 25.0):
                         x2 = (x2 + -5 if x2 >= -5 else -10) if x2 <= 0 else -5
                     x3 = -10 if (lo0 < 25.0) else -5
                     x5 = -10 if (lo0 < 25.0) else -5
                     if (lo0 < 25.0):
                         x6 = (x6 + -5 if x6 >= -5 else -10) if x6 <= 0 else -5
-                    if (lo0 < 25.0):
                         x7 = (x7 + -5 if x7 >= -5 else -10) if x7 <= 0 else -5
                     if (d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0):
                         x0 = (x0 + -5 if x0 >= -5 else -10) if x0 <= 0 else -5
@@ -379,11 +424,8 @@ class Controller(ControllerState):
                         x1 = (x1 + -5 if x1 >= -5 else -10) if x1 <= 0 else -5
                     if (d1_0 < 13.0 or d1_1 < 13.0 or d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0 or d1_5 < 13.0 or d1_6 < 13.0):
                         x2 = (x2 + -5 if x2 >= -5 else -10) if x2 <= 0 else -5
-                    if (d1_0 < 13.0 or d1_1 < 13.0 or d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0 or d1_5 < 13.0 or d1_6 < 13.0):
                         x3 = (x3 + -5 if x3 >= -5 else -10) if x3 <= 0 else -5
-                    if (d1_0 < 13.0 or d1_1 < 13.0 or d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0 or d1_5 < 13.0 or d1_6 < 13.0):
                         x5 = (x5 + -5 if x5 >= -5 else -10) if x5 <= 0 else -5
-                    if (d1_0 < 13.0 or d1_1 < 13.0 or d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0 or d1_5 < 13.0 or d1_6 < 13.0):
                         x6 = (x6 + -5 if x6 >= -5 else -10) if x6 <= 0 else -5
                     if (d1_0 < 13.0 or d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0 or d1_6 < 13.0):
                         x7 = (x7 + -5 if x7 >= -5 else -10) if x7 <= 0 else -5
@@ -402,15 +444,12 @@ class Controller(ControllerState):
                     x7 = -10 if (d1_1 < 30.0 or d1_2 < 30.0 or d1_3 < 30.0 or d1_4 < 30.0) else -5
                     if (lo0 < 25.0):
                         x0 = (x0 + -5 if x0 >= -5 else -10) if x0 <= 0 else -5
-                    if (lo0 < 25.0):
                         x1 = (x1 + -5 if x1 >= -5 else -10) if x1 <= 0 else -5
-                    if (lo0 < 25.0):
                         x2 = (x2 + -5 if x2 >= -5 else -10) if x2 <= 0 else -5
                     x3 = -10 if (lo0 < 25.0) else -5
                     x5 = -10 if (lo0 < 25.0) else -5
                     if (lo0 < 25.0):
                         x6 = (x6 + -5 if x6 >= -5 else -10) if x6 <= 0 else -5
-                    if (lo0 < 25.0):
                         x7 = (x7 + -5 if x7 >= -5 else -10) if x7 <= 0 else -5
                     if (d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0):
                         x0 = (x0 + -5 if x0 >= -5 else -10) if x0 <= 0 else -5
@@ -418,11 +457,8 @@ class Controller(ControllerState):
                         x1 = (x1 + -5 if x1 >= -5 else -10) if x1 <= 0 else -5
                     if (d1_0 < 13.0 or d1_1 < 13.0 or d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0 or d1_5 < 13.0 or d1_6 < 13.0):
                         x2 = (x2 + -5 if x2 >= -5 else -10) if x2 <= 0 else -5
-                    if (d1_0 < 13.0 or d1_1 < 13.0 or d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0 or d1_5 < 13.0 or d1_6 < 13.0):
                         x3 = (x3 + -5 if x3 >= -5 else -10) if x3 <= 0 else -5
-                    if (d1_0 < 13.0 or d1_1 < 13.0 or d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0 or d1_5 < 13.0 or d1_6 < 13.0):
                         x5 = (x5 + -5 if x5 >= -5 else -10) if x5 <= 0 else -5
-                    if (d1_0 < 13.0 or d1_1 < 13.0 or d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0 or d1_5 < 13.0 or d1_6 < 13.0):
                         x6 = (x6 + -5 if x6 >= -5 else -10) if x6 <= 0 else -5
                     if (d1_0 < 13.0 or d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0 or d1_6 < 13.0):
                         x7 = (x7 + -5 if x7 >= -5 else -10) if x7 <= 0 else -5
@@ -441,15 +477,12 @@ class Controller(ControllerState):
                     x7 = -10 if (d1_1 < 30.0 or d1_2 < 30.0 or d1_3 < 30.0 or d1_4 < 30.0) else -5
                     if (lo0 < 25.0):
                         x0 = (x0 + -5 if x0 >= -5 else -10) if x0 <= 0 else -5
-                    if (lo0 < 25.0):
                         x1 = (x1 + -5 if x1 >= -5 else -10) if x1 <= 0 else -5
-                    if (lo0 < 25.0):
                         x2 = (x2 + -5 if x2 >= -5 else -10) if x2 <= 0 else -5
                     x3 = -5 if (lo0 < 25.0) else 8
                     x5 = -10 if (lo0 < 25.0) else -5
                     if (lo0 < 25.0):
                         x6 = (x6 + -5 if x6 >= -5 else -10) if x6 <= 0 else -5
-                    if (lo0 < 25.0):
                         x7 = (x7 + -5 if x7 >= -5 else -10) if x7 <= 0 else -5
                     if (d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0):
                         x0 = (x0 + -5 if x0 >= -5 else -10) if x0 <= 0 else -5
@@ -457,11 +490,8 @@ class Controller(ControllerState):
                         x1 = (x1 + -5 if x1 >= -5 else -10) if x1 <= 0 else -5
                     if (d1_0 < 13.0 or d1_1 < 13.0 or d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0 or d1_5 < 13.0 or d1_6 < 13.0):
                         x2 = (x2 + -5 if x2 >= -5 else -10) if x2 <= 0 else -5
-                    if (d1_0 < 13.0 or d1_1 < 13.0 or d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0 or d1_5 < 13.0 or d1_6 < 13.0):
                         x3 = (x3 + -5 if x3 >= -5 else -10) if x3 <= 0 else -5
-                    if (d1_0 < 13.0 or d1_1 < 13.0 or d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0 or d1_5 < 13.0 or d1_6 < 13.0):
                         x5 = (x5 + -5 if x5 >= -5 else -10) if x5 <= 0 else -5
-                    if (d1_0 < 13.0 or d1_1 < 13.0 or d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0 or d1_5 < 13.0 or d1_6 < 13.0):
                         x6 = (x6 + -5 if x6 >= -5 else -10) if x6 <= 0 else -5
                     if (d1_0 < 13.0 or d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0 or d1_6 < 13.0):
                         x7 = (x7 + -5 if x7 >= -5 else -10) if x7 <= 0 else -5
@@ -476,15 +506,12 @@ class Controller(ControllerState):
                     x7 = -5 if (d1_1 < 30.0 or d1_2 < 30.0 or d1_3 < 30.0 or d1_4 < 30.0) else 0
                     if (lo0 < 25.0):
                         x0 = (x0 + -5 if x0 >= -5 else -10) if x0 <= 0 else -5
-                    if (lo0 < 25.0):
                         x1 = (x1 + -5 if x1 >= -5 else -10) if x1 <= 0 else -5
-                    if (lo0 < 25.0):
                         x2 = (x2 + -5 if x2 >= -5 else -10) if x2 <= 0 else -5
                     x3 = -10 if (lo0 < 25.0) else -5
                     x5 = -5 if (lo0 < 25.0) else 8
                     if (lo0 < 25.0):
                         x6 = (x6 + -5 if x6 >= -5 else -10) if x6 <= 0 else -5
-                    if (lo0 < 25.0):
                         x7 = (x7 + -5 if x7 >= -5 else -10) if x7 <= 0 else -5
                     if (d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0):
                         x0 = (x0 + -5 if x0 >= -5 else -10) if x0 <= 0 else -5
@@ -492,11 +519,8 @@ class Controller(ControllerState):
                         x1 = (x1 + -5 if x1 >= -5 else -10) if x1 <= 0 else -5
                     if (d1_0 < 13.0 or d1_1 < 13.0 or d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0 or d1_5 < 13.0 or d1_6 < 13.0):
                         x2 = (x2 + -5 if x2 >= -5 else -10) if x2 <= 0 else -5
-                    if (d1_0 < 13.0 or d1_1 < 13.0 or d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0 or d1_5 < 13.0 or d1_6 < 13.0):
                         x3 = (x3 + -5 if x3 >= -5 else -10) if x3 <= 0 else -5
-                    if (d1_0 < 13.0 or d1_1 < 13.0 or d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0 or d1_5 < 13.0 or d1_6 < 13.0):
                         x5 = (x5 + -5 if x5 >= -5 else -10) if x5 <= 0 else -5
-                    if (d1_0 < 13.0 or d1_1 < 13.0 or d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0 or d1_5 < 13.0 or d1_6 < 13.0):
                         x6 = (x6 + -5 if x6 >= -5 else -10) if x6 <= 0 else -5
                     if (d1_0 < 13.0 or d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0 or d1_6 < 13.0):
                         x7 = (x7 + -5 if x7 >= -5 else -10) if x7 <= 0 else -5
@@ -514,13 +538,9 @@ class Controller(ControllerState):
                     x7 = -10 if (d1_1 < 30.0 or d1_2 < 30.0 or d1_3 < 30.0 or d1_4 < 30.0) else -5
                     if (lo0 < 25.0):
                         x0 = (x0 + -5 if x0 >= -5 else -10) if x0 <= 0 else -5
-                    if (lo0 < 25.0):
                         x1 = (x1 + -5 if x1 >= -5 else -10) if x1 <= 0 else -5
-                    if (lo0 < 25.0):
                         x2 = (x2 + -5 if x2 >= -5 else -10) if x2 <= 0 else -5
-                    if (lo0 < 25.0):
                         x6 = (x6 + -5 if x6 >= -5 else -10) if x6 <= 0 else -5
-                    if (lo0 < 25.0):
                         x7 = (x7 + -5 if x7 >= -5 else -10) if x7 <= 0 else -5
                     if (d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0):
                         x0 = (x0 + -5 if x0 >= -5 else -10) if x0 <= 0 else -5
@@ -528,7 +548,6 @@ class Controller(ControllerState):
                         x1 = (x1 + -5 if x1 >= -5 else -10) if x1 <= 0 else -5
                     if (d1_0 < 13.0 or d1_1 < 13.0 or d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0 or d1_5 < 13.0 or d1_6 < 13.0):
                         x2 = (x2 + -5 if x2 >= -5 else -10) if x2 <= 0 else -5
-                    if (d1_0 < 13.0 or d1_1 < 13.0 or d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0 or d1_5 < 13.0 or d1_6 < 13.0):
                         x6 = (x6 + -5 if x6 >= -5 else -10) if x6 <= 0 else -5
                     if (d1_0 < 13.0 or d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0 or d1_6 < 13.0):
                         x7 = (x7 + -5 if x7 >= -5 else -10) if x7 <= 0 else -5
@@ -546,13 +565,9 @@ class Controller(ControllerState):
                         x7 = (x7 + -5 if x7 >= -5 else -10) if x7 <= 0 else -5
                     if (lo0 < 25.0):
                         x0 = (x0 + -5 if x0 >= -5 else -10) if x0 <= 0 else -5
-                    if (lo0 < 25.0):
                         x1 = (x1 + -5 if x1 >= -5 else -10) if x1 <= 0 else -5
-                    if (lo0 < 25.0):
                         x2 = (x2 + -5 if x2 >= -5 else -10) if x2 <= 0 else -5
-                    if (lo0 < 25.0):
                         x6 = (x6 + -5 if x6 >= -5 else -10) if x6 <= 0 else -5
-                    if (lo0 < 25.0):
                         x7 = (x7 + -5 if x7 >= -5 else -10) if x7 <= 0 else -5
                     if (d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0):
                         x0 = (x0 + -5 if x0 >= -5 else -10) if x0 <= 0 else -5
@@ -560,7 +575,6 @@ class Controller(ControllerState):
                         x1 = (x1 + -5 if x1 >= -5 else -10) if x1 <= 0 else -5
                     if (d1_0 < 13.0 or d1_1 < 13.0 or d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0 or d1_5 < 13.0 or d1_6 < 13.0):
                         x2 = (x2 + -5 if x2 >= -5 else -10) if x2 <= 0 else -5
-                    if (d1_0 < 13.0 or d1_1 < 13.0 or d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0 or d1_5 < 13.0 or d1_6 < 13.0):
                         x6 = (x6 + -5 if x6 >= -5 else -10) if x6 <= 0 else -5
                     if (d1_0 < 13.0 or d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0 or d1_6 < 13.0):
                         x7 = (x7 + -5 if x7 >= -5 else -10) if x7 <= 0 else -5
@@ -574,15 +588,12 @@ class Controller(ControllerState):
                     x7 = -10 if (d1_1 < 30.0 or d1_2 < 30.0 or d1_3 < 30.0 or d1_4 < 30.0) else -5
                     if (lo0 < 25.0):
                         x0 = (x0 + -5 if x0 >= -5 else -10) if x0 <= 0 else -5
-                    if (lo0 < 25.0):
                         x1 = (x1 + -5 if x1 >= -5 else -10) if x1 <= 0 else -5
-                    if (lo0 < 25.0):
                         x2 = (x2 + -5 if x2 >= -5 else -10) if x2 <= 0 else -5
                     x3 = -10 if (lo0 < 25.0) else -5
                     x5 = -10 if (lo0 < 25.0) else -5
                     if (lo0 < 25.0):
                         x6 = (x6 + -5 if x6 >= -5 else -10) if x6 <= 0 else -5
-                    if (lo0 < 25.0):
                         x7 = (x7 + -5 if x7 >= -5 else -10) if x7 <= 0 else -5
                     if (d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0):
                         x0 = (x0 + -5 if x0 >= -5 else -10) if x0 <= 0 else -5
@@ -590,11 +601,8 @@ class Controller(ControllerState):
                         x1 = (x1 + -5 if x1 >= -5 else -10) if x1 <= 0 else -5
                     if (d1_0 < 13.0 or d1_1 < 13.0 or d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0 or d1_5 < 13.0 or d1_6 < 13.0):
                         x2 = (x2 + -5 if x2 >= -5 else -10) if x2 <= 0 else -5
-                    if (d1_0 < 13.0 or d1_1 < 13.0 or d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0 or d1_5 < 13.0 or d1_6 < 13.0):
                         x3 = (x3 + -5 if x3 >= -5 else -10) if x3 <= 0 else -5
-                    if (d1_0 < 13.0 or d1_1 < 13.0 or d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0 or d1_5 < 13.0 or d1_6 < 13.0):
                         x5 = (x5 + -5 if x5 >= -5 else -10) if x5 <= 0 else -5
-                    if (d1_0 < 13.0 or d1_1 < 13.0 or d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0 or d1_5 < 13.0 or d1_6 < 13.0):
                         x6 = (x6 + -5 if x6 >= -5 else -10) if x6 <= 0 else -5
                     if (d1_0 < 13.0 or d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0 or d1_6 < 13.0):
                         x7 = (x7 + -5 if x7 >= -5 else -10) if x7 <= 0 else -5
@@ -659,13 +667,9 @@ class Controller(ControllerState):
                     x7 = -5 if (d1_1 < 30.0 or d1_2 < 30.0 or d1_3 < 30.0 or d1_4 < 30.0) else 3
                     if (lo0 < 25.0):
                         x0 = (x0 + -5 if x0 >= -5 else -10) if x0 <= 0 else -5
-                    if (lo0 < 25.0):
                         x1 = (x1 + -5 if x1 >= -5 else -10) if x1 <= 0 else -5
-                    if (lo0 < 25.0):
                         x2 = (x2 + -5 if x2 >= -5 else -10) if x2 <= 0 else -5
-                    if (lo0 < 25.0):
                         x6 = (x6 + -5 if x6 >= -5 else -10) if x6 <= 0 else -5
-                    if (lo0 < 25.0):
                         x7 = (x7 + -5 if x7 >= -5 else -10) if x7 <= 0 else -5
                     if (d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0):
                         x0 = (x0 + -5 if x0 >= -5 else -10) if x0 <= 0 else -5
@@ -673,7 +677,6 @@ class Controller(ControllerState):
                         x1 = (x1 + -5 if x1 >= -5 else -10) if x1 <= 0 else -5
                     if (d1_0 < 13.0 or d1_1 < 13.0 or d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0 or d1_5 < 13.0 or d1_6 < 13.0):
                         x2 = (x2 + -5 if x2 >= -5 else -10) if x2 <= 0 else -5
-                    if (d1_0 < 13.0 or d1_1 < 13.0 or d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0 or d1_5 < 13.0 or d1_6 < 13.0):
                         x6 = (x6 + -5 if x6 >= -5 else -10) if x6 <= 0 else -5
                     if (d1_0 < 13.0 or d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0 or d1_6 < 13.0):
                         x7 = (x7 + -5 if x7 >= -5 else -10) if x7 <= 0 else -5
@@ -687,15 +690,12 @@ class Controller(ControllerState):
                     x7 = -10 if (d1_1 < 30.0 or d1_2 < 30.0 or d1_3 < 30.0 or d1_4 < 30.0) else -5
                     if (lo0 < 25.0):
                         x0 = (x0 + -5 if x0 >= -5 else -10) if x0 <= 0 else -5
-                    if (lo0 < 25.0):
                         x1 = (x1 + -5 if x1 >= -5 else -10) if x1 <= 0 else -5
-                    if (lo0 < 25.0):
                         x2 = (x2 + -5 if x2 >= -5 else -10) if x2 <= 0 else -5
                     x3 = -5 if (lo0 < 25.0) else 8
                     x5 = -10 if (lo0 < 25.0) else -5
                     if (lo0 < 25.0):
                         x6 = (x6 + -5 if x6 >= -5 else -10) if x6 <= 0 else -5
-                    if (lo0 < 25.0):
                         x7 = (x7 + -5 if x7 >= -5 else -10) if x7 <= 0 else -5
                     if (d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0):
                         x0 = (x0 + -5 if x0 >= -5 else -10) if x0 <= 0 else -5
@@ -703,11 +703,8 @@ class Controller(ControllerState):
                         x1 = (x1 + -5 if x1 >= -5 else -10) if x1 <= 0 else -5
                     if (d1_0 < 13.0 or d1_1 < 13.0 or d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0 or d1_5 < 13.0 or d1_6 < 13.0):
                         x2 = (x2 + -5 if x2 >= -5 else -10) if x2 <= 0 else -5
-                    if (d1_0 < 13.0 or d1_1 < 13.0 or d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0 or d1_5 < 13.0 or d1_6 < 13.0):
                         x3 = (x3 + -5 if x3 >= -5 else -10) if x3 <= 0 else -5
-                    if (d1_0 < 13.0 or d1_1 < 13.0 or d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0 or d1_5 < 13.0 or d1_6 < 13.0):
                         x5 = (x5 + -5 if x5 >= -5 else -10) if x5 <= 0 else -5
-                    if (d1_0 < 13.0 or d1_1 < 13.0 or d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0 or d1_5 < 13.0 or d1_6 < 13.0):
                         x6 = (x6 + -5 if x6 >= -5 else -10) if x6 <= 0 else -5
                     if (d1_0 < 13.0 or d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0 or d1_6 < 13.0):
                         x7 = (x7 + -5 if x7 >= -5 else -10) if x7 <= 0 else -5
@@ -722,15 +719,12 @@ class Controller(ControllerState):
                     x7 = -5 if (d1_1 < 30.0 or d1_2 < 30.0 or d1_3 < 30.0 or d1_4 < 30.0) else 0
                     if (lo0 < 25.0):
                         x0 = (x0 + -5 if x0 >= -5 else -10) if x0 <= 0 else -5
-                    if (lo0 < 25.0):
                         x1 = (x1 + -5 if x1 >= -5 else -10) if x1 <= 0 else -5
-                    if (lo0 < 25.0):
                         x2 = (x2 + -5 if x2 >= -5 else -10) if x2 <= 0 else -5
                     x3 = -10 if (lo0 < 25.0) else -5
                     x5 = -5 if (lo0 < 25.0) else 8
                     if (lo0 < 25.0):
                         x6 = (x6 + -5 if x6 >= -5 else -10) if x6 <= 0 else -5
-                    if (lo0 < 25.0):
                         x7 = (x7 + -5 if x7 >= -5 else -10) if x7 <= 0 else -5
                     if (d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0):
                         x0 = (x0 + -5 if x0 >= -5 else -10) if x0 <= 0 else -5
@@ -738,11 +732,8 @@ class Controller(ControllerState):
                         x1 = (x1 + -5 if x1 >= -5 else -10) if x1 <= 0 else -5
                     if (d1_0 < 13.0 or d1_1 < 13.0 or d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0 or d1_5 < 13.0 or d1_6 < 13.0):
                         x2 = (x2 + -5 if x2 >= -5 else -10) if x2 <= 0 else -5
-                    if (d1_0 < 13.0 or d1_1 < 13.0 or d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0 or d1_5 < 13.0 or d1_6 < 13.0):
                         x3 = (x3 + -5 if x3 >= -5 else -10) if x3 <= 0 else -5
-                    if (d1_0 < 13.0 or d1_1 < 13.0 or d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0 or d1_5 < 13.0 or d1_6 < 13.0):
                         x5 = (x5 + -5 if x5 >= -5 else -10) if x5 <= 0 else -5
-                    if (d1_0 < 13.0 or d1_1 < 13.0 or d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0 or d1_5 < 13.0 or d1_6 < 13.0):
                         x6 = (x6 + -5 if x6 >= -5 else -10) if x6 <= 0 else -5
                     if (d1_0 < 13.0 or d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0 or d1_6 < 13.0):
                         x7 = (x7 + -5 if x7 >= -5 else -10) if x7 <= 0 else -5
@@ -756,13 +747,9 @@ class Controller(ControllerState):
                     x7 = -10 if (d1_1 < 30.0 or d1_2 < 30.0 or d1_3 < 30.0 or d1_4 < 30.0) else -5
                     if (lo0 < 25.0):
                         x0 = (x0 + -5 if x0 >= -5 else -10) if x0 <= 0 else -5
-                    if (lo0 < 25.0):
                         x1 = (x1 + -5 if x1 >= -5 else -10) if x1 <= 0 else -5
-                    if (lo0 < 25.0):
                         x2 = (x2 + -5 if x2 >= -5 else -10) if x2 <= 0 else -5
-                    if (lo0 < 25.0):
                         x6 = (x6 + -5 if x6 >= -5 else -10) if x6 <= 0 else -5
-                    if (lo0 < 25.0):
                         x7 = (x7 + -5 if x7 >= -5 else -10) if x7 <= 0 else -5
                     if (d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0):
                         x0 = (x0 + -5 if x0 >= -5 else -10) if x0 <= 0 else -5
@@ -770,7 +757,6 @@ class Controller(ControllerState):
                         x1 = (x1 + -5 if x1 >= -5 else -10) if x1 <= 0 else -5
                     if (d1_0 < 13.0 or d1_1 < 13.0 or d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0 or d1_5 < 13.0 or d1_6 < 13.0):
                         x2 = (x2 + -5 if x2 >= -5 else -10) if x2 <= 0 else -5
-                    if (d1_0 < 13.0 or d1_1 < 13.0 or d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0 or d1_5 < 13.0 or d1_6 < 13.0):
                         x6 = (x6 + -5 if x6 >= -5 else -10) if x6 <= 0 else -5
                     if (d1_0 < 13.0 or d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0 or d1_6 < 13.0):
                         x7 = (x7 + -5 if x7 >= -5 else -10) if x7 <= 0 else -5
@@ -784,13 +770,9 @@ class Controller(ControllerState):
                     x7 = -5 if (d1_1 < 30.0 or d1_2 < 30.0 or d1_3 < 30.0 or d1_4 < 30.0) else 3
                     if (lo0 < 25.0):
                         x0 = (x0 + -5 if x0 >= -5 else -10) if x0 <= 0 else -5
-                    if (lo0 < 25.0):
                         x1 = (x1 + -5 if x1 >= -5 else -10) if x1 <= 0 else -5
-                    if (lo0 < 25.0):
                         x2 = (x2 + -5 if x2 >= -5 else -10) if x2 <= 0 else -5
-                    if (lo0 < 25.0):
                         x6 = (x6 + -5 if x6 >= -5 else -10) if x6 <= 0 else -5
-                    if (lo0 < 25.0):
                         x7 = (x7 + -5 if x7 >= -5 else -10) if x7 <= 0 else -5
                     if (d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0):
                         x0 = (x0 + -5 if x0 >= -5 else -10) if x0 <= 0 else -5
@@ -798,7 +780,6 @@ class Controller(ControllerState):
                         x1 = (x1 + -5 if x1 >= -5 else -10) if x1 <= 0 else -5
                     if (d1_0 < 13.0 or d1_1 < 13.0 or d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0 or d1_5 < 13.0 or d1_6 < 13.0):
                         x2 = (x2 + -5 if x2 >= -5 else -10) if x2 <= 0 else -5
-                    if (d1_0 < 13.0 or d1_1 < 13.0 or d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0 or d1_5 < 13.0 or d1_6 < 13.0):
                         x6 = (x6 + -5 if x6 >= -5 else -10) if x6 <= 0 else -5
                     if (d1_0 < 13.0 or d1_2 < 13.0 or d1_3 < 13.0 or d1_4 < 13.0 or d1_6 < 13.0):
                         x7 = (x7 + -5 if x7 >= -5 else -10) if x7 <= 0 else -5
@@ -939,14 +920,14 @@ class Controller(ControllerState):
                 self.counters[3] = [0, 0]
         elif S3 == 1:
             C = self.counters[3]
-            if held_for(C, 0, ((l3_0 == 2) + (l3_1 == 2) + (l3_2 == 2) + (l3_3 == 2) + (l3_4 == 2) + (l3_5 == 2) + (l3_6 == 2)) >= 3, 2):
+            if held_for(C, 0, (lv3.count(2)) >= 3, 2):
                 S3 = 2   # Homing -> Arrived
                 self.counters[3] = [0]
             elif held_for(C, 1, (lv3 == (0, 0, 0, 0, 0, 0, 0)), 5):
                 S3 = 0   # Homing -> Searching
                 self.counters[3] = [0]
         else:
-            if ((l3_0 == 2) + (l3_1 == 2) + (l3_2 == 2) + (l3_3 == 2) + (l3_4 == 2) + (l3_5 == 2) + (l3_6 == 2)) < 3:
+            if (lv3.count(2)) < 3:
                 S3 = 1   # Arrived -> Homing
                 self.counters[3] = [0, 0]
         # the vector of the state it is in now, and its events
@@ -956,14 +937,18 @@ class Controller(ControllerState):
         elif S3 == 1:
             # Beacon.Homing, hexapod.pf:302
             x0, x1, x2, x3, x4, x5, x6, x7 = V3_1[b3]
-            if ((b3 == 7)) and x6 >= 0:
-                x6 = x6 + 7 if x6 <= 3 else 10
-            if ((b3 == 1)) and x2 >= 0:
-                x2 = x2 + 7 if x2 <= 3 else 10
-            if (((l3_1 != 0 and l3_3 == 0))) and x6 >= 0:
-                x6 = x6 + 10 if x6 <= 0 else 10
-            if (((l3_5 != 0 and l3_3 == 0))) and x2 >= 0:
-                x2 = x2 + 10 if x2 <= 0 else 10
+            if (b3 == 7):
+                if x6 >= 0:
+                    x6 = x6 + 7 if x6 <= 3 else 10
+            if (b3 == 1):
+                if x2 >= 0:
+                    x2 = x2 + 7 if x2 <= 3 else 10
+            if ((l3_1 != 0 and l3_3 == 0)):
+                if x6 >= 0:
+                    x6 = x6 + 10 if x6 <= 0 else 10
+            if ((l3_5 != 0 and l3_3 == 0)):
+                if x2 >= 0:
+                    x2 = x2 + 10 if x2 <= 0 else 10
             if ((l3_3 == 0 and (l3_1 != 0 or l3_5 != 0))):
                 x0 = (x0 + -1 if x0 >= -9 else -10) if x0 <= 0 else -1
             if ((l3_1 != 0 and l3_3 == 0)):

@@ -14,8 +14,8 @@ from . import tables as _t
 from .pf import select
 from .tables import (COMMANDS, DIRECTIONS, FRONT_ORDER, GUARDED, MODES, MODES_ON, NEAREST, STOP,
     strongest)
-from .tick import (LARGEST, NOTHING, NUMBERS, ControllerState, Decision, classify, compass_degrees,
-    held_for, no_reading, receivers)
+from .tick import (NOTHING, NUMBERS, ControllerState, Decision, beam_level, classify,
+    compass_degrees, held_for, no_reading, receivers)
 
 _new = object.__new__
 
@@ -227,17 +227,26 @@ class Controller(ControllerState):
         if (type(r) is not list and type(r) is not tuple) or len(r) != 8:
             classify('dist', r, 8, (15, 30, 50))   # raises as the reference does
         d0_0, d0_1, d0_2, d0_3, d0_4, d0_5, d0_6, d0_7 = r
-        if not {type(d0_0), type(d0_1), type(d0_2), type(d0_3), type(d0_4), type(d0_5), type(d0_6), type(d0_7)} <= NUMBERS:
-            classify('dist', r, 8, (15, 30, 50))   # raises the reference's error
+        if not (type(d0_0) is float and type(d0_1) is float and type(d0_2) is float and type(d0_3) is float and type(d0_4) is float and type(d0_5) is float and type(d0_6) is float and type(d0_7) is float):
+            # the drivers' and the simulator's readings are floats; a user's may be ints
+            if not {type(d0_0), type(d0_1), type(d0_2), type(d0_3), type(d0_4), type(d0_5), type(d0_6), type(d0_7)} <= NUMBERS:
+                classify('dist', r, 8, (15, 30, 50))   # raises the reference's error
         if not (0.0 <= d0_0 < 1e9 and 0.0 <= d0_1 < 1e9 and 0.0 <= d0_2 < 1e9 and 0.0 <= d0_3 < 1e9 and 0.0 <= d0_4 < 1e9 and 0.0 <= d0_5 < 1e9 and 0.0 <= d0_6 < 1e9 and 0.0 <= d0_7 < 1e9):
             classify('dist', r, 8, (15, 30, 50))   # raises the reference's error
-        lo0 = min(r)   # the nearest: tests of every element compare it
+        # the nearest: tests of every element compare it (pairwise: cheaper than min())
+        lo0_0 = d0_0 if d0_0 < d0_1 else d0_1
+        lo0_1 = d0_2 if d0_2 < d0_3 else d0_3
+        lo0_2 = d0_4 if d0_4 < d0_5 else d0_5
+        lo0_3 = d0_6 if d0_6 < d0_7 else d0_7
+        lo0_4 = lo0_0 if lo0_0 < lo0_1 else lo0_1
+        lo0_5 = lo0_2 if lo0_2 < lo0_3 else lo0_3
+        lo0 = lo0_4 if lo0_4 < lo0_5 else lo0_5
         # heading, quadruped.pf:85
         try:
             r = readings['heading']
         except KeyError:
             raise no_reading('heading') from None
-        if type(r) not in NUMBERS or not -LARGEST < r < LARGEST:
+        if type(r) not in NUMBERS or not -1e9 < r < 1e9:   # the largest reading, exactly
             compass_degrees('heading', r)   # raises the reference's error
         h1 = round(r) % 360
         # ir, quadruped.pf:89
@@ -245,12 +254,60 @@ class Controller(ControllerState):
             r = readings['ir']
         except KeyError:
             raise no_reading('ir') from None
-        if (type(r) is list or type(r) is tuple) and len(r) == 7 and r[0] is None and r[1] is None and r[2] is None and r[3] is None and r[4] is None and r[5] is None and r[6] is None:
-            l2_0 = l2_1 = l2_2 = l2_3 = l2_4 = l2_5 = l2_6 = 0   # nothing received: the common case
-            lv2 = (0, 0, 0, 0, 0, 0, 0)
-            p2 = None
-            b2 = -1
-        else:
+        lv2 = None
+        if (type(r) is list or type(r) is tuple) and len(r) == 7:
+            r2_0, r2_1, r2_2, r2_3, r2_4, r2_5, r2_6 = r
+            if r2_0 is None and r2_1 is None and r2_2 is None and r2_3 is None and r2_4 is None and r2_5 is None and r2_6 is None:
+                l2_0 = l2_1 = l2_2 = l2_3 = l2_4 = l2_5 = l2_6 = 0   # nothing received: the common case
+                lv2 = (0, 0, 0, 0, 0, 0, 0)
+                p2 = None
+                b2 = -1
+            else:
+                t = self.target
+                l2_0 = 0 if r2_0 is None else beam_level(r2_0, t)
+                l2_1 = 0 if r2_1 is None else beam_level(r2_1, t)
+                l2_2 = 0 if r2_2 is None else beam_level(r2_2, t)
+                l2_3 = 0 if r2_3 is None else beam_level(r2_3, t)
+                l2_4 = 0 if r2_4 is None else beam_level(r2_4, t)
+                l2_5 = 0 if r2_5 is None else beam_level(r2_5, t)
+                l2_6 = 0 if r2_6 is None else beam_level(r2_6, t)
+                lv2 = (l2_0, l2_1, l2_2, l2_3, l2_4, l2_5, l2_6)
+                if -1 in lv2:
+                    lv2 = None
+                else:
+                    # the strongest beam names the landmark, the first of equals in front order
+                    if l2_3 == 2:
+                        p2 = (0, r2_3['id'])   # ir[3], F
+                    elif l2_2 == 2:
+                        p2 = (0, r2_2['id'])   # ir[2], F
+                    elif l2_4 == 2:
+                        p2 = (0, r2_4['id'])   # ir[4], F
+                    elif l2_1 == 2:
+                        p2 = (7, r2_1['id'])   # ir[1], FR
+                    elif l2_5 == 2:
+                        p2 = (1, r2_5['id'])   # ir[5], FL
+                    elif l2_0 == 2:
+                        p2 = (6, r2_0['id'])   # ir[0], R
+                    elif l2_6 == 2:
+                        p2 = (2, r2_6['id'])   # ir[6], L
+                    elif l2_3 == 1:
+                        p2 = (0, r2_3['id'])   # ir[3], F
+                    elif l2_2 == 1:
+                        p2 = (0, r2_2['id'])   # ir[2], F
+                    elif l2_4 == 1:
+                        p2 = (0, r2_4['id'])   # ir[4], F
+                    elif l2_1 == 1:
+                        p2 = (7, r2_1['id'])   # ir[1], FR
+                    elif l2_5 == 1:
+                        p2 = (1, r2_5['id'])   # ir[5], FL
+                    elif l2_0 == 1:
+                        p2 = (6, r2_0['id'])   # ir[0], R
+                    elif l2_6 == 1:
+                        p2 = (2, r2_6['id'])   # ir[6], L
+                    else:
+                        p2 = None
+                    b2 = -1 if p2 is None else p2[0]
+        if lv2 is None:
             lv2, ids = receivers('ir', r, 7, self.target)
             l2_0, l2_1, l2_2, l2_3, l2_4, l2_5, l2_6 = lv2
             best = strongest(2, lv2) if any(lv2) else None
@@ -407,11 +464,8 @@ class Controller(ControllerState):
                         x0 = (x0 + -5 if x0 >= -5 else -10) if x0 <= 0 else -5
                     if (lo0 < 15.0):
                         x1 = (x1 + -5 if x1 >= -5 else -10) if x1 <= 0 else -5
-                    if (lo0 < 15.0):
                         x2 = (x2 + -5 if x2 >= -5 else -10) if x2 <= 0 else -5
-                    if (lo0 < 15.0):
                         x6 = (x6 + -5 if x6 >= -5 else -10) if x6 <= 0 else -5
-                    if (lo0 < 15.0):
                         x7 = (x7 + -5 if x7 >= -5 else -10) if x7 <= 0 else -5
                     v0 = (x0, x1, x2, -10, -10, -10, x6, x7)
                 elif S0 == 1:
@@ -427,11 +481,8 @@ class Controller(ControllerState):
                         x0 = (x0 + -5 if x0 >= -5 else -10) if x0 <= 0 else -5
                     if (lo0 < 15.0):
                         x1 = (x1 + -5 if x1 >= -5 else -10) if x1 <= 0 else -5
-                    if (lo0 < 15.0):
                         x2 = (x2 + -5 if x2 >= -5 else -10) if x2 <= 0 else -5
-                    if (lo0 < 15.0):
                         x6 = (x6 + -5 if x6 >= -5 else -10) if x6 <= 0 else -5
-                    if (lo0 < 15.0):
                         x7 = (x7 + -5 if x7 >= -5 else -10) if x7 <= 0 else -5
                     v0 = (x0, x1, x2, -10, -10, -10, x6, x7)
                 else:
@@ -447,11 +498,8 @@ class Controller(ControllerState):
                         x0 = (x0 + -5 if x0 >= -5 else -10) if x0 <= 0 else -5
                     if (lo0 < 15.0):
                         x1 = (x1 + -5 if x1 >= -5 else -10) if x1 <= 0 else -5
-                    if (lo0 < 15.0):
                         x2 = (x2 + -5 if x2 >= -5 else -10) if x2 <= 0 else -5
-                    if (lo0 < 15.0):
                         x6 = (x6 + -5 if x6 >= -5 else -10) if x6 <= 0 else -5
-                    if (lo0 < 15.0):
                         x7 = (x7 + -5 if x7 >= -5 else -10) if x7 <= 0 else -5
                     v0 = (x0, x1, x2, -10, -10, -10, x6, x7)
             else:
@@ -466,11 +514,8 @@ class Controller(ControllerState):
                         x0 = (x0 + -5 if x0 >= -5 else -10) if x0 <= 0 else -5
                     if (lo0 < 15.0):
                         x1 = (x1 + -5 if x1 >= -5 else -10) if x1 <= 0 else -5
-                    if (lo0 < 15.0):
                         x2 = (x2 + -5 if x2 >= -5 else -10) if x2 <= 0 else -5
-                    if (lo0 < 15.0):
                         x6 = (x6 + -5 if x6 >= -5 else -10) if x6 <= 0 else -5
-                    if (lo0 < 15.0):
                         x7 = (x7 + -5 if x7 >= -5 else -10) if x7 <= 0 else -5
                     v0 = (x0, x1, x2, -10, -10, -10, x6, x7)
                 elif S0 == 4:
@@ -486,15 +531,10 @@ class Controller(ControllerState):
                         x0 = (x0 + -5 if x0 >= -5 else -10) if x0 <= 0 else -5
                     if (lo0 < 15.0):
                         x1 = (x1 + -5 if x1 >= -5 else -10) if x1 <= 0 else -5
-                    if (lo0 < 15.0):
                         x2 = (x2 + -5 if x2 >= -5 else -10) if x2 <= 0 else -5
-                    if (lo0 < 15.0):
                         x3 = (x3 + -5 if x3 >= -5 else -10) if x3 <= 0 else -5
-                    if (lo0 < 15.0):
                         x5 = (x5 + -5 if x5 >= -5 else -10) if x5 <= 0 else -5
-                    if (lo0 < 15.0):
                         x6 = (x6 + -5 if x6 >= -5 else -10) if x6 <= 0 else -5
-                    if (lo0 < 15.0):
                         x7 = (x7 + -5 if x7 >= -5 else -10) if x7 <= 0 else -5
                     v0 = (x0, x1, x2, x3, -10, x5, x6, x7)
                 elif S0 == 5:
@@ -510,15 +550,10 @@ class Controller(ControllerState):
                         x0 = (x0 + -5 if x0 >= -5 else -10) if x0 <= 0 else -5
                     if (lo0 < 15.0):
                         x1 = (x1 + -5 if x1 >= -5 else -10) if x1 <= 0 else -5
-                    if (lo0 < 15.0):
                         x2 = (x2 + -5 if x2 >= -5 else -10) if x2 <= 0 else -5
-                    if (lo0 < 15.0):
                         x3 = (x3 + -5 if x3 >= -5 else -10) if x3 <= 0 else -5
-                    if (lo0 < 15.0):
                         x5 = (x5 + -5 if x5 >= -5 else -10) if x5 <= 0 else -5
-                    if (lo0 < 15.0):
                         x6 = (x6 + -5 if x6 >= -5 else -10) if x6 <= 0 else -5
-                    if (lo0 < 15.0):
                         x7 = (x7 + -5 if x7 >= -5 else -10) if x7 <= 0 else -5
                     v0 = (x0, x1, x2, x3, -10, x5, x6, x7)
                 else:
@@ -688,7 +723,7 @@ class Controller(ControllerState):
                 S2 = 1   # None -> Wide
                 H[2] = 0
         elif S2 == 1:
-            if ((l2_0 == 2) + (l2_1 == 2) + (l2_2 == 2) + (l2_3 == 2) + (l2_4 == 2) + (l2_5 == 2) + (l2_6 == 2)) >= 3:
+            if (lv2.count(2)) >= 3:
                 S2 = 3   # Wide -> Goal
                 H[2] = 0
             elif (2 in lv2):
@@ -698,7 +733,7 @@ class Controller(ControllerState):
                 S2 = 0   # Wide -> None
                 H[2] = 0
         elif S2 == 2:
-            if ((l2_0 == 2) + (l2_1 == 2) + (l2_2 == 2) + (l2_3 == 2) + (l2_4 == 2) + (l2_5 == 2) + (l2_6 == 2)) >= 3:
+            if (lv2.count(2)) >= 3:
                 S2 = 3   # Short -> Goal
                 H[2] = 0
             elif ((not (2 in lv2)) and (1 in lv2)):
@@ -708,7 +743,7 @@ class Controller(ControllerState):
                 S2 = 0   # Short -> None
                 H[2] = 0
         else:
-            if ((l2_0 == 2) + (l2_1 == 2) + (l2_2 == 2) + (l2_3 == 2) + (l2_4 == 2) + (l2_5 == 2) + (l2_6 == 2)) < 3:
+            if (lv2.count(2)) < 3:
                 S2 = 2   # Goal -> Short
                 H[2] = 0
         H[2] += 1

@@ -196,6 +196,17 @@ def receivers(name, values, count, target):
     return tuple(levels), tuple(ids)
 
 
+def beam_level(v, target) -> int:
+    """One receiver's level (0 none, 1 wide, 2 short) when it holds one well-formed frame, as
+    receivers() gives it; -1 where only receivers() can say (a list of frames, or an error)."""
+    if type(v) is not dict:
+        return -1
+    beam, ident = v.get("beam"), v.get("id")
+    if type(ident) is not int or (beam != "wide" and beam != "short"):
+        return -1
+    return 0 if target is not None and ident != target else 1 if beam == "wide" else 2
+
+
 def check_receiver(name, v):
     if not isinstance(v, dict) or v.get("beam") not in ("wide", "short") or \
             isinstance(v.get("id"), bool) or not isinstance(v.get("id"), int):

@@ -99,11 +99,17 @@ class Controller(ControllerState):
         if (type(r) is not list and type(r) is not tuple) or len(r) != 5:
             classify('dist', r, 5, (14, 25, 50))   # raises as the reference does
         d0_0, d0_1, d0_2, d0_3, d0_4 = r
-        if not {type(d0_0), type(d0_1), type(d0_2), type(d0_3), type(d0_4)} <= NUMBERS:
-            classify('dist', r, 5, (14, 25, 50))   # raises the reference's error
+        if not (type(d0_0) is float and type(d0_1) is float and type(d0_2) is float and type(d0_3) is float and type(d0_4) is float):
+            # the drivers' and the simulator's readings are floats; a user's may be ints
+            if not {type(d0_0), type(d0_1), type(d0_2), type(d0_3), type(d0_4)} <= NUMBERS:
+                classify('dist', r, 5, (14, 25, 50))   # raises the reference's error
         if not (0.0 <= d0_0 < 1e9 and 0.0 <= d0_1 < 1e9 and 0.0 <= d0_2 < 1e9 and 0.0 <= d0_3 < 1e9 and 0.0 <= d0_4 < 1e9):
             classify('dist', r, 5, (14, 25, 50))   # raises the reference's error
-        lo0 = min(r)   # the nearest: tests of every element compare it
+        # the nearest: tests of every element compare it (pairwise: cheaper than min())
+        lo0_0 = d0_0 if d0_0 < d0_1 else d0_1
+        lo0_1 = d0_2 if d0_2 < d0_3 else d0_3
+        lo0_2 = lo0_0 if lo0_0 < lo0_1 else lo0_1
+        lo0 = lo0_2 if lo0_2 < d0_4 else d0_4
         # back, wheeled.pf:70
         try:
             r = readings['back']
@@ -112,11 +118,15 @@ class Controller(ControllerState):
         if (type(r) is not list and type(r) is not tuple) or len(r) != 3:
             classify('back', r, 3, (14, 20))   # raises as the reference does
         d1_0, d1_1, d1_2 = r
-        if not {type(d1_0), type(d1_1), type(d1_2)} <= NUMBERS:
-            classify('back', r, 3, (14, 20))   # raises the reference's error
+        if not (type(d1_0) is float and type(d1_1) is float and type(d1_2) is float):
+            # the drivers' and the simulator's readings are floats; a user's may be ints
+            if not {type(d1_0), type(d1_1), type(d1_2)} <= NUMBERS:
+                classify('back', r, 3, (14, 20))   # raises the reference's error
         if not (0.0 <= d1_0 < 1e9 and 0.0 <= d1_1 < 1e9 and 0.0 <= d1_2 < 1e9):
             classify('back', r, 3, (14, 20))   # raises the reference's error
-        lo1 = min(r)   # the nearest: tests of every element compare it
+        # the nearest: tests of every element compare it (pairwise: cheaper than min())
+        lo1_0 = d1_0 if d1_0 < d1_1 else d1_1
+        lo1 = lo1_0 if lo1_0 < d1_2 else d1_2
         # skim, wheeled.pf:83
         try:
             r = readings['skim']
@@ -125,11 +135,14 @@ class Controller(ControllerState):
         if (type(r) is not list and type(r) is not tuple) or len(r) != 2:
             classify('skim', r, 2, (25,))   # raises as the reference does
         d2_0, d2_1 = r
-        if not {type(d2_0), type(d2_1)} <= NUMBERS:
-            classify('skim', r, 2, (25,))   # raises the reference's error
+        if not (type(d2_0) is float and type(d2_1) is float):
+            # the drivers' and the simulator's readings are floats; a user's may be ints
+            if not {type(d2_0), type(d2_1)} <= NUMBERS:
+                classify('skim', r, 2, (25,))   # raises the reference's error
         if not (0.0 <= d2_0 < 1e9 and 0.0 <= d2_1 < 1e9):
             classify('skim', r, 2, (25,))   # raises the reference's error
-        lo2 = min(r)   # the nearest: tests of every element compare it
+        # the nearest: tests of every element compare it (pairwise: cheaper than min())
+        lo2 = d2_0 if d2_0 < d2_1 else d2_1
         self.tick = tick = self.tick + 1
         strides = self.strides
         if type(strides) is not tuple:
@@ -231,17 +244,13 @@ class Controller(ControllerState):
                 x3 = -5 if (d0_4 < 25.0) else 2
                 if (lo0 < 14.0):
                     x1 = (x1 + -5 if x1 >= -5 else -10) if x1 <= 0 else -5
-                if (lo0 < 14.0):
                     x3 = (x3 + -5 if x3 >= -5 else -10) if x3 <= 0 else -5
                 if (lo1 < 14.0):
                     x1 = (x1 + -5 if x1 >= -5 else -10) if x1 <= 0 else -5
-                if (lo1 < 14.0):
                     x3 = (x3 + -5 if x3 >= -5 else -10) if x3 <= 0 else -5
                 if (lo2 < 25.0):
                     x0 = (x0 + -5 if x0 >= -5 else -10) if x0 <= 0 else -5
-                if (lo2 < 25.0):
                     x1 = (x1 + -5 if x1 >= -5 else -10) if x1 <= 0 else -5
-                if (lo2 < 25.0):
                     x3 = (x3 + -5 if x3 >= -5 else -10) if x3 <= 0 else -5
                 v0 = (x0, x1, -10, x3)
             else:
@@ -251,17 +260,13 @@ class Controller(ControllerState):
                 x3 = -5 if (d0_4 < 25.0) else 6
                 if (lo0 < 14.0):
                     x1 = (x1 + -5 if x1 >= -5 else -10) if x1 <= 0 else -5
-                if (lo0 < 14.0):
                     x3 = (x3 + -5 if x3 >= -5 else -10) if x3 <= 0 else -5
                 if (lo1 < 14.0):
                     x1 = (x1 + -5 if x1 >= -5 else -10) if x1 <= 0 else -5
-                if (lo1 < 14.0):
                     x3 = (x3 + -5 if x3 >= -5 else -10) if x3 <= 0 else -5
                 if (lo2 < 25.0):
                     x0 = (x0 + -5 if x0 >= -5 else -10) if x0 <= 0 else -5
-                if (lo2 < 25.0):
                     x1 = (x1 + -5 if x1 >= -5 else -10) if x1 <= 0 else -5
-                if (lo2 < 25.0):
                     x3 = (x3 + -5 if x3 >= -5 else -10) if x3 <= 0 else -5
                 v0 = (x0, x1, -10, x3)
         else:
@@ -272,17 +277,13 @@ class Controller(ControllerState):
                 x3 = -5 if (d0_4 < 25.0) else 3
                 if (lo0 < 14.0):
                     x1 = (x1 + -5 if x1 >= -5 else -10) if x1 <= 0 else -5
-                if (lo0 < 14.0):
                     x3 = (x3 + -5 if x3 >= -5 else -10) if x3 <= 0 else -5
                 if (lo1 < 14.0):
                     x1 = (x1 + -5 if x1 >= -5 else -10) if x1 <= 0 else -5
-                if (lo1 < 14.0):
                     x3 = (x3 + -5 if x3 >= -5 else -10) if x3 <= 0 else -5
                 if (lo2 < 25.0):
                     x0 = (x0 + -5 if x0 >= -5 else -10) if x0 <= 0 else -5
-                if (lo2 < 25.0):
                     x1 = (x1 + -5 if x1 >= -5 else -10) if x1 <= 0 else -5
-                if (lo2 < 25.0):
                     x3 = (x3 + -5 if x3 >= -5 else -10) if x3 <= 0 else -5
                 v0 = (x0, x1, -10, x3)
             elif S0 == 3:
@@ -293,17 +294,13 @@ class Controller(ControllerState):
                 x2 = -5 if (lo1 < 20.0) else 5
                 if (lo0 < 14.0):
                     x1 = (x1 + -5 if x1 >= -5 else -10) if x1 <= 0 else -5
-                if (lo0 < 14.0):
                     x3 = (x3 + -5 if x3 >= -5 else -10) if x3 <= 0 else -5
                 if (lo1 < 14.0):
                     x1 = (x1 + -5 if x1 >= -5 else -10) if x1 <= 0 else -5
-                if (lo1 < 14.0):
                     x3 = (x3 + -5 if x3 >= -5 else -10) if x3 <= 0 else -5
                 if (lo2 < 25.0):
                     x0 = (x0 + -5 if x0 >= -5 else -10) if x0 <= 0 else -5
-                if (lo2 < 25.0):
                     x1 = (x1 + -5 if x1 >= -5 else -10) if x1 <= 0 else -5
-                if (lo2 < 25.0):
                     x3 = (x3 + -5 if x3 >= -5 else -10) if x3 <= 0 else -5
                 v0 = (x0, x1, x2, x3)
             else:
@@ -314,17 +311,13 @@ class Controller(ControllerState):
                 x2 = -5 if (lo1 < 20.0) else 5
                 if (lo0 < 14.0):
                     x1 = (x1 + -5 if x1 >= -5 else -10) if x1 <= 0 else -5
-                if (lo0 < 14.0):
                     x3 = (x3 + -5 if x3 >= -5 else -10) if x3 <= 0 else -5
                 if (lo1 < 14.0):
                     x1 = (x1 + -5 if x1 >= -5 else -10) if x1 <= 0 else -5
-                if (lo1 < 14.0):
                     x3 = (x3 + -5 if x3 >= -5 else -10) if x3 <= 0 else -5
                 if (lo2 < 25.0):
                     x0 = (x0 + -5 if x0 >= -5 else -10) if x0 <= 0 else -5
-                if (lo2 < 25.0):
                     x1 = (x1 + -5 if x1 >= -5 else -10) if x1 <= 0 else -5
-                if (lo2 < 25.0):
                     x3 = (x3 + -5 if x3 >= -5 else -10) if x3 <= 0 else -5
                 v0 = (x0, x1, x2, x3)
         # ---- WallFollow, wheeled.pf:153

@@ -134,6 +134,8 @@ class _Specialiser:
                         tests = [f"l{k}_{e} {op} {n}" for e in range(count)]
                         out.append((" or ".join(tests), any_))
                         out.append((" and ".join(tests), all_))
+                    # how many receivers are at level n (a count test)
+                    out.append((" + ".join(f"(l{k}_{e} == {n})" for e in range(count)), f"lv{k}.count({n})"))
         # longest first, parenthesised: a chain is rewritten only where it stands alone
         return [(f"({chain})", f"({whole})") for chain, whole in sorted(out, key=lambda x: -len(x[0]))]
 
@@ -223,32 +225,21 @@ class _Specialiser:
                 with c.block(f"if (type(r) is not list and type(r) is not tuple) or len(r) != {count}:"):
                     c(f"classify({name!r}, r, {count}, {_py(s['thresholds'])})   # raises as the reference does")
                 c(f"{', '.join(names)}{',' if count == 1 else ''} = r")
-                with c.block(f"if not {{{', '.join(f'type({x})' for x in names)}}} <= NUMBERS:"):
-                    c(f"classify({name!r}, r, {count}, {_py(s['thresholds'])})   # raises the reference's error")
+                with c.block(f"if not ({' and '.join(f'type({x}) is float' for x in names)}):"):
+                    c("# the drivers' and the simulator's readings are floats; a user's may be ints")
+                    with c.block(f"if not {{{', '.join(f'type({x})' for x in names)}}} <= NUMBERS:"):
+                        c(f"classify({name!r}, r, {count}, {_py(s['thresholds'])})   # raises the reference's error")
                 # a chained comparison is false for NaN too; 1e9 is LARGEST
                 with c.block(f"if not ({' and '.join(f'0.0 <= {x} < 1e9' for x in names)}):"):
                     c(f"classify({name!r}, r, {count}, {_py(s['thresholds'])})   # raises the reference's error")
-                if f"lo{k}" in self.extremes:
-                    c(f"lo{k} = min(r)   # the nearest: tests of every element compare it")
-                if f"hi{k}" in self.extremes:
-                    c(f"hi{k} = max(r)   # the farthest")
+                for var, op, what in ((f"lo{k}", "<", "the nearest"), (f"hi{k}", ">", "the farthest")):
+                    if var in self.extremes:
+                        c(f"# {what}: tests of every element compare it (pairwise: cheaper than {'min' if op == '<' else 'max'}())")
+                        _tournament(c, var, names, op)
             elif s["kind"] == "landmark":
-                levels = [f"l{k}_{e}" for e in range(count)]
-                quiet = " and ".join(f"r[{e}] is None" for e in range(count))
-                with c.block(f"if (type(r) is list or type(r) is tuple) and len(r) == {count} and {quiet}:"):
-                    c(f"{' = '.join(levels)} = 0   # nothing received: the common case")
-                    c(f"lv{k} = {_py((0,) * count)}")
-                    c(f"p{k} = None")
-                    c(f"b{k} = -1")
-                with c.block("else:"):
-                    target = "self.target" if L.mission is not None else "None"   # only a leg's landmark counts
-                    c(f"lv{k}, ids = receivers({name!r}, r, {count}, {target})")
-                    c(f"{', '.join(levels)}{',' if count == 1 else ''} = lv{k}")
-                    c(f"best = strongest({k}, lv{k}) if any(lv{k}) else None")
-                    c(f"p{k} = None if best is None else (GUARDED[{k}][best][0], ids[best])   # (direction, landmark)")
-                    c(f"b{k} = -1 if p{k} is None else p{k}[0]")
+                self.landmark(k, s)
             else:
-                with c.block("if type(r) not in NUMBERS or not -LARGEST < r < LARGEST:"):
+                with c.block("if type(r) not in NUMBERS or not -1e9 < r < 1e9:   # the largest reading, exactly"):
                     c(f"compass_degrees({name!r}, r)   # raises the reference's error")
                 c(f"h{k} = round(r) % 360")
         if self.mission_compass is not None:
@@ -256,6 +247,46 @@ class _Specialiser:
             c("# the leg's bearing, relative to the heading (compass bearings turn clockwise, directions counter-clockwise)")
             c("lb = None if self.complete else self._bearings[self.leg]")
             c(f"c{k} = -1 if lb is None else NEAREST[(h{k} - lb) % 360]")
+
+    def landmark(self, k: int, s: dict):
+        """A landmark sensor's levels: one frame per receiver read here, anything else (a list
+        of frames, or a reading to refuse) by tick.receivers, as the reference reads it."""
+        c, L, name, count = self.code, self.L, s["name"], s["count"]
+        raw = [f"r{k}_{e}" for e in range(count)]
+        levels = [f"l{k}_{e}" for e in range(count)]
+        target = "self.target" if L.mission is not None else "None"   # only a leg's landmark counts
+        c(f"lv{k} = None")
+        with c.block(f"if (type(r) is list or type(r) is tuple) and len(r) == {count}:"):
+            c(f"{', '.join(raw)}{',' if count == 1 else ''} = r")
+            with c.block(f"if {' and '.join(f'{x} is None' for x in raw)}:"):
+                c(f"{' = '.join(levels)} = 0   # nothing received: the common case")
+                c(f"lv{k} = {_py((0,) * count)}")
+                c(f"p{k} = None")
+                c(f"b{k} = -1")
+            with c.block("else:"):
+                if target != "None":
+                    c(f"t = {target}")
+                for x, lv in zip(raw, levels):
+                    c(f"{lv} = 0 if {x} is None else beam_level({x}, {'t' if target != 'None' else 'None'})")
+                c(f"lv{k} = ({', '.join(levels)}{',' if count == 1 else ''})")
+                with c.block(f"if -1 in lv{k}:"):
+                    c(f"lv{k} = None")
+                with c.block("else:"):
+                    c("# the strongest beam names the landmark, the first of equals in front order")
+                    cases = [(f"{levels[e]} == {lvl}", e) for lvl in (2, 1) for e in s["order"]]
+                    for i, (test, e) in enumerate(cases):
+                        with c.block(f"{'if' if i == 0 else 'elif'} {test}:"):
+                            d = s["guards"][e][0]
+                            c(f"p{k} = ({d}, {raw[e]}['id'])   # {name}[{e}], {L.directions[d]}")
+                    with c.block("else:"):
+                        c(f"p{k} = None")
+                    c(f"b{k} = -1 if p{k} is None else p{k}[0]")
+        with c.block(f"if lv{k} is None:"):
+            c(f"lv{k}, ids = receivers({name!r}, r, {count}, {target})")
+            c(f"{', '.join(levels)}{',' if count == 1 else ''} = lv{k}")
+            c(f"best = strongest({k}, lv{k}) if any(lv{k}) else None")
+            c(f"p{k} = None if best is None else (GUARDED[{k}][best][0], ids[best])   # (direction, landmark)")
+            c(f"b{k} = -1 if p{k} is None else p{k}[0]")
 
     # ------------------------------------------------------------ 2. event modes
     def modes(self):
@@ -416,8 +447,24 @@ class _Specialiser:
                 known = [None] * self.n
             else:
                 known = list(st["base"])
-            for d, test, value in rules:
-                self.rule(d, self.local(f"({test})"), value, known)
+            group: list = []          # rules in a row with one test share one `if`
+            for d, test, value in rules + [(None, None, None)]:
+                test = test and self.local(f"({test})")
+                if d is not None and known[d] is not None and \
+                        _clamp(combine(known[d], value), value, L.lo, L.hi) == known[d]:
+                    continue          # the rule cannot change x_d
+                if group and (test != group[0][1] or known[d] is not None):
+                    with c.block(f"if {group[0][1]}:"):
+                        for gd, _, gv in group:
+                            self.rule(gd, gv)
+                    group = []
+                if d is None:
+                    break
+                if known[d] is not None:
+                    c(f"x{d} = {_clamp(combine(known[d], value), value, L.lo, L.hi)} if {test} else {known[d]}")
+                    known[d] = None
+                else:
+                    group.append((d, test, value))
             c(f"v{k} = ({', '.join(str(x) if x is not None else f'x{d}' for d, x in enumerate(known))}"
               f"{',' if self.n == 1 else ''})")
         for event, payload, after in st["emits"]:
@@ -430,29 +477,19 @@ class _Specialiser:
             else:
                 c(line)
 
-    def rule(self, d: int, test: str, value: int, known: list):
-        """x_d = clamp(x_d ⊕ value) where `test` holds (runtime/engine.py's vectors via tables.py)."""
-        c, lo, hi = self.code, self.L.lo, self.L.hi
-
-        def clamp(x):
-            return (x if x >= lo else lo) if value < 0 else (x if x <= hi else hi)
-        x = f"x{d}"
-        if known[d] is not None:
-            new = clamp(combine(known[d], value))
-            if new != known[d]:
-                c(f"{x} = {new} if {test} else {known[d]}")
-                known[d] = None
-            return
+    def rule(self, d: int, value: int):
+        """x_d = clamp(x_d ⊕ value), inside the `if` of the rule's test (runtime/engine.py's
+        vectors via tables.py)."""
+        c, lo, hi, x = self.code, self.L.lo, self.L.hi, f"x{d}"
         if value > 0:
             # x ⊕ v = x + v for x >= 0, else x: only the sum can pass HI
-            with c.block(f"if ({test}) and {x} >= 0:"):
+            with c.block(f"if {x} >= 0:"):
                 c(f"{x} = {x} + {value} if {x} <= {hi - value} else {hi}")
         elif value < 0:
             # x ⊕ v = x + v for x <= 0, else v
-            with c.block(f"if {test}:"):
-                c(f"{x} = ({x} + {value} if {x} >= {lo - value} else {lo}) if {x} <= 0 else {value}")
+            c(f"{x} = ({x} + {value} if {x} >= {lo - value} else {lo}) if {x} <= 0 else {value}")
         else:
-            with c.block(f"if ({test}) and {x} > {hi}:"):
+            with c.block(f"if {x} > {hi}:"):
                 c(f"{x} = {hi}")
 
     # ------------------------------------------------------------ 4. the arbiter
@@ -538,6 +575,27 @@ class _Specialiser:
             c("self.pending = NOTHING")
 
 
+def _clamp(x: int, value: int, lo: int, hi: int) -> int:
+    """x after a rule adding `value` is held to [LO, HI] on the side the rule moves it."""
+    return (x if x >= lo else lo) if value < 0 else (x if x <= hi else hi)
+
+
+def _tournament(c, var: str, names: list[str], op: str):
+    """var = the least (op "<") or greatest (">") of names, compared pairwise."""
+    level, n = list(names), 0
+    while len(level) > 1:
+        pairs = []
+        for i in range(0, len(level) - 1, 2):
+            a, b = level[i], level[i + 1]
+            t = var if len(level) == 2 else f"{var}_{n}"
+            n += 1
+            c(f"{t} = {a} if {a} {op} {b} else {b}")
+            pairs.append(t)
+        level = pairs + level[len(level) - len(level) % 2:]
+    if level[0] != var:
+        c(f"{var} = {level[0]}")
+
+
 def _cm(bound) -> str:
     """A level's bound as a float literal: readings in cm are floats (the drivers' and the
     simulator's), and CPython compares two floats without a call (exact for either type)."""
@@ -577,7 +635,7 @@ _IMPORTS = (("pf", ("select", "strides_after")),
             ("tables", ("COMMANDS", "DIRECTIONS", "EFFECTS", "FRONT_ORDER", "GUARDED", "MISSION", "MODES",
                         "MODES_ON", "NEAREST", "STOP", "strongest")),
             ("tick", ("LARGEST", "NOTHING", "NUMBERS", "ControllerState", "Decision", "classify",
-                      "compass_degrees", "held_for", "no_reading", "receivers")))
+                      "beam_level", "compass_degrees", "held_for", "no_reading", "receivers")))
 
 
 def _imports(code: str) -> str:
