@@ -14,8 +14,8 @@ from . import tables as _t
 from .pf import select
 from .tables import (COMMANDS, DIRECTIONS, FRONT_ORDER, GUARDED, MODES, MODES_ON, NEAREST, STOP,
     strongest)
-from .tick import (NOTHING, NUMBERS, ControllerState, Decision, beam_level, classify,
-    compass_degrees, held_for, no_reading, receivers)
+from .tick import (NOTHING, NUMBERS, UNSEEN, ControllerState, Decision, classify, compass_degrees,
+    held_for, no_reading, receiver, receivers)
 
 _new = object.__new__
 
@@ -60,6 +60,7 @@ V3_1 = ((10, 4, 0, 0, 0, 0, 0, 4), (4, 10, 4, 0, 0, 0, 0, 0), (0, 4, 10, 4, 0, 0
  (0, 0, 4, 10, 4, 0, 0, 0), (0, 0, 0, 4, 10, 4, 0, 0), (0, 0, 0, 0, 4, 10, 4, 0),
  (0, 0, 0, 0, 0, 4, 10, 4), (4, 0, 0, 0, 0, 0, 4, 10), (0, 0, 0, 0, 0, 0, 0, 0))   # Beacon.Homing by the peak's direction, -1: none
 V3_2 = (-5, -5, -5, -5, -5, -5, -5, -5)   # Beacon.Arrived
+ONE_EVENT = {'reached': frozenset({'reached'})}   # the pending set of a tick with one event, by its name
 
 
 DIRECTION = DIRECTIONS + (None,)   # by selected direction, -1: none (Stop)
@@ -189,49 +190,46 @@ class Controller(ControllerState):
                 b3 = -1
             else:
                 t = self.target
-                l3_0 = 0 if r3_0 is None else beam_level(r3_0, t)
-                l3_1 = 0 if r3_1 is None else beam_level(r3_1, t)
-                l3_2 = 0 if r3_2 is None else beam_level(r3_2, t)
-                l3_3 = 0 if r3_3 is None else beam_level(r3_3, t)
-                l3_4 = 0 if r3_4 is None else beam_level(r3_4, t)
-                l3_5 = 0 if r3_5 is None else beam_level(r3_5, t)
-                l3_6 = 0 if r3_6 is None else beam_level(r3_6, t)
+                l3_0, i3_0 = UNSEEN if r3_0 is None else receiver('ir', r3_0, t)
+                l3_1, i3_1 = UNSEEN if r3_1 is None else receiver('ir', r3_1, t)
+                l3_2, i3_2 = UNSEEN if r3_2 is None else receiver('ir', r3_2, t)
+                l3_3, i3_3 = UNSEEN if r3_3 is None else receiver('ir', r3_3, t)
+                l3_4, i3_4 = UNSEEN if r3_4 is None else receiver('ir', r3_4, t)
+                l3_5, i3_5 = UNSEEN if r3_5 is None else receiver('ir', r3_5, t)
+                l3_6, i3_6 = UNSEEN if r3_6 is None else receiver('ir', r3_6, t)
                 lv3 = (l3_0, l3_1, l3_2, l3_3, l3_4, l3_5, l3_6)
-                if -1 in lv3:
-                    lv3 = None
+                # the strongest beam names the landmark, the first of equals in front order
+                if l3_3 == 2:
+                    p3 = (0, i3_3)   # ir[3], F
+                elif l3_2 == 2:
+                    p3 = (0, i3_2)   # ir[2], F
+                elif l3_4 == 2:
+                    p3 = (0, i3_4)   # ir[4], F
+                elif l3_1 == 2:
+                    p3 = (7, i3_1)   # ir[1], FR
+                elif l3_5 == 2:
+                    p3 = (1, i3_5)   # ir[5], FL
+                elif l3_0 == 2:
+                    p3 = (6, i3_0)   # ir[0], R
+                elif l3_6 == 2:
+                    p3 = (2, i3_6)   # ir[6], L
+                elif l3_3 == 1:
+                    p3 = (0, i3_3)   # ir[3], F
+                elif l3_2 == 1:
+                    p3 = (0, i3_2)   # ir[2], F
+                elif l3_4 == 1:
+                    p3 = (0, i3_4)   # ir[4], F
+                elif l3_1 == 1:
+                    p3 = (7, i3_1)   # ir[1], FR
+                elif l3_5 == 1:
+                    p3 = (1, i3_5)   # ir[5], FL
+                elif l3_0 == 1:
+                    p3 = (6, i3_0)   # ir[0], R
+                elif l3_6 == 1:
+                    p3 = (2, i3_6)   # ir[6], L
                 else:
-                    # the strongest beam names the landmark, the first of equals in front order
-                    if l3_3 == 2:
-                        p3 = (0, r3_3['id'])   # ir[3], F
-                    elif l3_2 == 2:
-                        p3 = (0, r3_2['id'])   # ir[2], F
-                    elif l3_4 == 2:
-                        p3 = (0, r3_4['id'])   # ir[4], F
-                    elif l3_1 == 2:
-                        p3 = (7, r3_1['id'])   # ir[1], FR
-                    elif l3_5 == 2:
-                        p3 = (1, r3_5['id'])   # ir[5], FL
-                    elif l3_0 == 2:
-                        p3 = (6, r3_0['id'])   # ir[0], R
-                    elif l3_6 == 2:
-                        p3 = (2, r3_6['id'])   # ir[6], L
-                    elif l3_3 == 1:
-                        p3 = (0, r3_3['id'])   # ir[3], F
-                    elif l3_2 == 1:
-                        p3 = (0, r3_2['id'])   # ir[2], F
-                    elif l3_4 == 1:
-                        p3 = (0, r3_4['id'])   # ir[4], F
-                    elif l3_1 == 1:
-                        p3 = (7, r3_1['id'])   # ir[1], FR
-                    elif l3_5 == 1:
-                        p3 = (1, r3_5['id'])   # ir[5], FL
-                    elif l3_0 == 1:
-                        p3 = (6, r3_0['id'])   # ir[0], R
-                    elif l3_6 == 1:
-                        p3 = (2, r3_6['id'])   # ir[6], L
-                    else:
-                        p3 = None
-                    b3 = -1 if p3 is None else p3[0]
+                    p3 = None
+                b3 = -1 if p3 is None else p3[0]
         if lv3 is None:
             lv3, ids = receivers('ir', r, 7, self.target)
             l3_0, l3_1, l3_2, l3_3, l3_4, l3_5, l3_6 = lv3
@@ -1084,7 +1082,7 @@ class Controller(ControllerState):
         if events:
             if not self.complete:
                 self.advance(events, 'reached')
-            self.pending = frozenset(e['event'] for e in events)
+            self.pending = ONE_EVENT[events[0]['event']] if len(events) == 1 else frozenset(e['event'] for e in events)
         else:
             self.pending = NOTHING
         self.states = states = (S0, S1, S2, S3, )

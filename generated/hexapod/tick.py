@@ -173,38 +173,32 @@ def receivers(name, values, count, target):
         raise ValueError(f"`{name}` must be a list of {count} receiver readings")
     if all(v is None for v in values):
         return (0,) * count, (None,) * count     # nothing received: the common case (0, {} are errors)
-    levels, ids = [], []
-    for v in values:
-        if isinstance(v, list):
-            # several landmarks' frames came through this period: the leg's landmark counts,
-            # and with no leg the strongest beam (the first of equals)
-            for x in v:
-                check_receiver(name, x)
-            mine = [x for x in v if target is None or x["id"] == target]
-            v = max(mine, key=lambda x: x["beam"] == "short") if mine else None
-        if v is None:
-            levels.append(0)
-            ids.append(None)
-            continue
-        check_receiver(name, v)
-        if target is not None and v["id"] != target:
-            levels.append(0)                  # not this leg's landmark: as if nothing were seen
-            ids.append(None)
-        else:
-            levels.append(1 if v["beam"] == "wide" else 2)
-            ids.append(v["id"])
-    return tuple(levels), tuple(ids)
+    seen = [UNSEEN if v is None else receiver(name, v, target) for v in values]
+    return tuple(level for level, _ in seen), tuple(ident for _, ident in seen)
 
 
-def beam_level(v, target) -> int:
-    """One receiver's level (0 none, 1 wide, 2 short) when it holds one well-formed frame, as
-    receivers() gives it; -1 where only receivers() can say (a list of frames, or an error)."""
-    if type(v) is not dict:
-        return -1
-    beam, ident = v.get("beam"), v.get("id")
-    if type(ident) is not int or (beam != "wide" and beam != "short"):
-        return -1
-    return 0 if target is not None and ident != target else 1 if beam == "wide" else 2
+UNSEEN = (0, None)
+
+
+def receiver(name, v, target):
+    """One receiver's (level, landmark ID) from its reading (not None), checked."""
+    if type(v) is dict:                       # one frame: the common case, read in place
+        beam, ident = v.get("beam"), v.get("id")
+        if type(ident) is int and (beam == "wide" or beam == "short"):
+            return UNSEEN if target is not None and ident != target else (1 if beam == "wide" else 2, ident)
+    if isinstance(v, list):
+        # several landmarks' frames came through this period: the leg's landmark counts,
+        # and with no leg the strongest beam (the first of equals)
+        for x in v:
+            check_receiver(name, x)
+        mine = [x for x in v if target is None or x["id"] == target]
+        if not mine:
+            return UNSEEN
+        v = max(mine, key=lambda x: x["beam"] == "short")
+    check_receiver(name, v)
+    if target is not None and v["id"] != target:
+        return UNSEEN                         # not this leg's landmark: as if nothing were seen
+    return (1 if v["beam"] == "wide" else 2), v["id"]
 
 
 def check_receiver(name, v):

@@ -14,8 +14,8 @@ from . import tables as _t
 from .pf import select
 from .tables import (COMMANDS, DIRECTIONS, FRONT_ORDER, GUARDED, MODES, MODES_ON, NEAREST, STOP,
     strongest)
-from .tick import (NOTHING, NUMBERS, ControllerState, Decision, beam_level, classify,
-    compass_degrees, held_for, no_reading, receivers)
+from .tick import (NOTHING, NUMBERS, UNSEEN, ControllerState, Decision, classify, compass_degrees,
+    held_for, no_reading, receiver, receivers)
 
 _new = object.__new__
 
@@ -63,6 +63,7 @@ V2_2 = ((10, 3, 0, 0, 0, 0, 0, 3), (3, 10, 3, 0, 0, 0, 0, 0), (0, 3, 10, 3, 0, 0
  (0, 0, 3, 10, 3, 0, 0, 0), (0, 0, 0, 3, 10, 3, 0, 0), (0, 0, 0, 0, 3, 10, 3, 0),
  (0, 0, 0, 0, 0, 3, 10, 3), (3, 0, 0, 0, 0, 0, 3, 10), (0, 0, 0, 0, 0, 0, 0, 0))   # LMnavi.Short by the peak's direction, -1: none
 V2_3 = (-5, -5, -5, -5, -5, -5, -5, -5)   # LMnavi.Goal
+ONE_EVENT = {'goal': frozenset({'goal'})}   # the pending set of a tick with one event, by its name
 
 
 DIRECTION = DIRECTIONS + (None,)   # by selected direction, -1: none (Stop)
@@ -264,49 +265,46 @@ class Controller(ControllerState):
                 b2 = -1
             else:
                 t = self.target
-                l2_0 = 0 if r2_0 is None else beam_level(r2_0, t)
-                l2_1 = 0 if r2_1 is None else beam_level(r2_1, t)
-                l2_2 = 0 if r2_2 is None else beam_level(r2_2, t)
-                l2_3 = 0 if r2_3 is None else beam_level(r2_3, t)
-                l2_4 = 0 if r2_4 is None else beam_level(r2_4, t)
-                l2_5 = 0 if r2_5 is None else beam_level(r2_5, t)
-                l2_6 = 0 if r2_6 is None else beam_level(r2_6, t)
+                l2_0, i2_0 = UNSEEN if r2_0 is None else receiver('ir', r2_0, t)
+                l2_1, i2_1 = UNSEEN if r2_1 is None else receiver('ir', r2_1, t)
+                l2_2, i2_2 = UNSEEN if r2_2 is None else receiver('ir', r2_2, t)
+                l2_3, i2_3 = UNSEEN if r2_3 is None else receiver('ir', r2_3, t)
+                l2_4, i2_4 = UNSEEN if r2_4 is None else receiver('ir', r2_4, t)
+                l2_5, i2_5 = UNSEEN if r2_5 is None else receiver('ir', r2_5, t)
+                l2_6, i2_6 = UNSEEN if r2_6 is None else receiver('ir', r2_6, t)
                 lv2 = (l2_0, l2_1, l2_2, l2_3, l2_4, l2_5, l2_6)
-                if -1 in lv2:
-                    lv2 = None
+                # the strongest beam names the landmark, the first of equals in front order
+                if l2_3 == 2:
+                    p2 = (0, i2_3)   # ir[3], F
+                elif l2_2 == 2:
+                    p2 = (0, i2_2)   # ir[2], F
+                elif l2_4 == 2:
+                    p2 = (0, i2_4)   # ir[4], F
+                elif l2_1 == 2:
+                    p2 = (7, i2_1)   # ir[1], FR
+                elif l2_5 == 2:
+                    p2 = (1, i2_5)   # ir[5], FL
+                elif l2_0 == 2:
+                    p2 = (6, i2_0)   # ir[0], R
+                elif l2_6 == 2:
+                    p2 = (2, i2_6)   # ir[6], L
+                elif l2_3 == 1:
+                    p2 = (0, i2_3)   # ir[3], F
+                elif l2_2 == 1:
+                    p2 = (0, i2_2)   # ir[2], F
+                elif l2_4 == 1:
+                    p2 = (0, i2_4)   # ir[4], F
+                elif l2_1 == 1:
+                    p2 = (7, i2_1)   # ir[1], FR
+                elif l2_5 == 1:
+                    p2 = (1, i2_5)   # ir[5], FL
+                elif l2_0 == 1:
+                    p2 = (6, i2_0)   # ir[0], R
+                elif l2_6 == 1:
+                    p2 = (2, i2_6)   # ir[6], L
                 else:
-                    # the strongest beam names the landmark, the first of equals in front order
-                    if l2_3 == 2:
-                        p2 = (0, r2_3['id'])   # ir[3], F
-                    elif l2_2 == 2:
-                        p2 = (0, r2_2['id'])   # ir[2], F
-                    elif l2_4 == 2:
-                        p2 = (0, r2_4['id'])   # ir[4], F
-                    elif l2_1 == 2:
-                        p2 = (7, r2_1['id'])   # ir[1], FR
-                    elif l2_5 == 2:
-                        p2 = (1, r2_5['id'])   # ir[5], FL
-                    elif l2_0 == 2:
-                        p2 = (6, r2_0['id'])   # ir[0], R
-                    elif l2_6 == 2:
-                        p2 = (2, r2_6['id'])   # ir[6], L
-                    elif l2_3 == 1:
-                        p2 = (0, r2_3['id'])   # ir[3], F
-                    elif l2_2 == 1:
-                        p2 = (0, r2_2['id'])   # ir[2], F
-                    elif l2_4 == 1:
-                        p2 = (0, r2_4['id'])   # ir[4], F
-                    elif l2_1 == 1:
-                        p2 = (7, r2_1['id'])   # ir[1], FR
-                    elif l2_5 == 1:
-                        p2 = (1, r2_5['id'])   # ir[5], FL
-                    elif l2_0 == 1:
-                        p2 = (6, r2_0['id'])   # ir[0], R
-                    elif l2_6 == 1:
-                        p2 = (2, r2_6['id'])   # ir[6], L
-                    else:
-                        p2 = None
-                    b2 = -1 if p2 is None else p2[0]
+                    p2 = None
+                b2 = -1 if p2 is None else p2[0]
         if lv2 is None:
             lv2, ids = receivers('ir', r, 7, self.target)
             l2_0, l2_1, l2_2, l2_3, l2_4, l2_5, l2_6 = lv2
@@ -871,7 +869,7 @@ class Controller(ControllerState):
         if events:
             if not self.complete:
                 self.advance(events, 'goal')
-            self.pending = frozenset(e['event'] for e in events)
+            self.pending = ONE_EVENT[events[0]['event']] if len(events) == 1 else frozenset(e['event'] for e in events)
         else:
             self.pending = NOTHING
         self.states = states = (S0, S1, S2, )

@@ -36,6 +36,7 @@ V1_3 = (6, 2, 0, 0)   # WallFollow.Lost
 V1_4 = (2, 6, 0, 0)   # WallFollow.Corner
 V1_5 = (0, 0, 0, 0)   # WallFollow.GiveUp
 V2_0 = (4, 1, 0, 1)   # Wander.Wander
+ONE_EVENT = {'lost': frozenset({'lost'})}   # the pending set of a tick with one event, by its name
 
 
 DIRECTION = DIRECTIONS + (None,)   # by selected direction, -1: none (Stop)
@@ -481,7 +482,7 @@ class Controller(ControllerState):
         command = STOP if best < 0 else DECIDE[best][sl - sr + 4]
         self.strides = AFTER[command][sl][sr]
         if events:
-            self.pending = frozenset(e['event'] for e in events)
+            self.pending = ONE_EVENT[events[0]['event']] if len(events) == 1 else frozenset(e['event'] for e in events)
         else:
             self.pending = NOTHING
         self.states = states = (S0, S1, S2, )

@@ -249,8 +249,8 @@ class _Specialiser:
             c(f"c{k} = -1 if lb is None else NEAREST[(h{k} - lb) % 360]")
 
     def landmark(self, k: int, s: dict):
-        """A landmark sensor's levels: one frame per receiver read here, anything else (a list
-        of frames, or a reading to refuse) by tick.receivers, as the reference reads it."""
+        """A landmark sensor's levels, receiver by receiver (tick.receiver: the reference's
+        reading of one); tick.receivers for a reading of another shape, to read or refuse it."""
         c, L, name, count = self.code, self.L, s["name"], s["count"]
         raw = [f"r{k}_{e}" for e in range(count)]
         levels = [f"l{k}_{e}" for e in range(count)]
@@ -266,21 +266,19 @@ class _Specialiser:
             with c.block("else:"):
                 if target != "None":
                     c(f"t = {target}")
-                for x, lv in zip(raw, levels):
-                    c(f"{lv} = 0 if {x} is None else beam_level({x}, {'t' if target != 'None' else 'None'})")
+                for e, x in enumerate(raw):
+                    c(f"{levels[e]}, i{k}_{e} = UNSEEN if {x} is None else receiver({name!r}, {x}, "
+                      f"{'t' if target != 'None' else 'None'})")
                 c(f"lv{k} = ({', '.join(levels)}{',' if count == 1 else ''})")
-                with c.block(f"if -1 in lv{k}:"):
-                    c(f"lv{k} = None")
+                c("# the strongest beam names the landmark, the first of equals in front order")
+                cases = [(f"{levels[e]} == {lvl}", e) for lvl in (2, 1) for e in s["order"]]
+                for i, (test, e) in enumerate(cases):
+                    with c.block(f"{'if' if i == 0 else 'elif'} {test}:"):
+                        d = s["guards"][e][0]
+                        c(f"p{k} = ({d}, i{k}_{e})   # {name}[{e}], {L.directions[d]}")
                 with c.block("else:"):
-                    c("# the strongest beam names the landmark, the first of equals in front order")
-                    cases = [(f"{levels[e]} == {lvl}", e) for lvl in (2, 1) for e in s["order"]]
-                    for i, (test, e) in enumerate(cases):
-                        with c.block(f"{'if' if i == 0 else 'elif'} {test}:"):
-                            d = s["guards"][e][0]
-                            c(f"p{k} = ({d}, {raw[e]}['id'])   # {name}[{e}], {L.directions[d]}")
-                    with c.block("else:"):
-                        c(f"p{k} = None")
-                    c(f"b{k} = -1 if p{k} is None else p{k}[0]")
+                    c(f"p{k} = None")
+                c(f"b{k} = -1 if p{k} is None else p{k}[0]")
         with c.block(f"if lv{k} is None:"):
             c(f"lv{k}, ids = receivers({name!r}, r, {count}, {target})")
             c(f"{', '.join(levels)}{',' if count == 1 else ''} = lv{k}")
@@ -570,7 +568,14 @@ class _Specialiser:
             if L.mission is not None:
                 with c.block("if not self.complete:"):
                     c(f"self.advance(events, {L.mission['advance']!r})")
-            c("self.pending = frozenset(e['event'] for e in events)")
+            names = sorted({e for mod in L.modules for st in mod["states"] for e, _, _ in st["emits"]})
+            if names:
+                one = self.const("ONE_EVENT", {n: frozenset((n,)) for n in names},
+                                 "the pending set of a tick with one event, by its name")
+                c(f"self.pending = {one}[events[0]['event']] if len(events) == 1 else "
+                  "frozenset(e['event'] for e in events)")
+            else:
+                c("self.pending = frozenset(e['event'] for e in events)")
         with c.block("else:"):
             c("self.pending = NOTHING")
 
@@ -635,7 +640,7 @@ _IMPORTS = (("pf", ("select", "strides_after")),
             ("tables", ("COMMANDS", "DIRECTIONS", "EFFECTS", "FRONT_ORDER", "GUARDED", "MISSION", "MODES",
                         "MODES_ON", "NEAREST", "STOP", "strongest")),
             ("tick", ("LARGEST", "NOTHING", "NUMBERS", "ControllerState", "Decision", "classify",
-                      "beam_level", "compass_degrees", "held_for", "no_reading", "receivers")))
+                      "UNSEEN", "compass_degrees", "held_for", "no_reading", "receiver", "receivers")))
 
 
 def _imports(code: str) -> str:
