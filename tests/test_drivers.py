@@ -435,3 +435,114 @@ def test_a_log_pipe_whose_reader_is_slow_loses_lines_whole_and_logging_goes_on(t
     lines = [json.loads(line) for line in received.decode().splitlines()]
     assert len(lines) == 200 - loop.log_dropped + 10
     assert [x["t"] for x in lines][-10:] == list(range(200, 210))
+
+
+def port_profile(tmp_path, sensors, motors):
+    profile = tmp_path / "ports-hw.json"
+    profile.write_text(json.dumps({"period_ms": PERIOD_MS, "watchdog_ms": WATCHDOG_MS,
+                                   "sensors": {"port": sensors, "baud": 115200, "frame": ["dist", "heading", "ir"]},
+                                   "motors": {"port": motors, "baud": 115200},
+                                   "calibration": {"dist": {"a": 2034, "b": 50, "c": 4.5},
+                                                   "heading": {"scale": 45, "offset": 0}}}))
+    return profile
+
+
+def a_pty():
+    """A real pseudo-terminal: (master fd, slave fd, the slave's path)."""
+    import os
+    import pty
+    master, slave = pty.openpty()
+    return master, slave, os.ttyname(slave)
+
+
+def test_a_missing_port_is_said_on_stderr_at_each_attempt_with_the_ports_there_are(robot, tmp_path):
+    """Issue 15: on a machine without the profile's port the robot printed only `Stop tick 25`."""
+    import os
+    missing = str(tmp_path / "ttyUSB7")
+    master, slave, motors = a_pty()
+    try:
+        log = tmp_path / "log.jsonl"
+        done = subprocess.run([sys.executable, "-m", "quadruped", "--hardware", str(port_profile(tmp_path, missing, motors)),
+                               "--log", str(log), "--ticks", "12"],
+                              cwd=robot, capture_output=True, text=True, timeout=60)
+    finally:
+        os.close(master)
+        os.close(slave)
+    assert done.returncode == 0, done.stderr
+    said = [line for line in done.stderr.splitlines() if line.strip()]
+    # the port, the OS's error, what ports there are, and the back-off: 0.05 s, then twice as long
+    assert said[0].startswith(f"pfc: sensors port {missing}: No such file or directory (no such port; "), said
+    from serial.tools import list_ports
+    found = sorted(p.device for p in list_ports.comports())
+    assert (", ".join(found) if found else "pyserial finds no serial port") in said[0]
+    assert said[0].endswith("trying again in 0.05 s") and said[1].endswith("trying again in 0.1 s"), said
+    assert len(said) >= 3 and all(f"sensors port {missing}" in line for line in said), said
+    assert not any("motors" in line for line in said)          # the pty opened: nothing to say of it
+    entries = read_log(log)
+    assert len(entries) == 12 and all(e["behavior"] == "Stop" for e in entries)
+    assert all(e["port_problems"] == {"sensors": said[0][len("pfc: "):].split("; trying")[0]} for e in entries[1:])
+
+
+def test_a_port_this_user_may_not_open_is_said_with_the_dialout_hint(robot, tmp_path):
+    """A user outside the `dialout` group: the port exists and opening it is refused. A real pty
+    the process may not open (root reads any file, so the package runs as `nobody` then)."""
+    import os
+    import shutil
+    import tempfile
+    master, slave, path = a_pty()
+    other, other_slave, motors = a_pty()
+    home = tempfile.mkdtemp(prefix="pfc-robot-")              # readable by `nobody`, unlike tmp_path
+    try:
+        os.chmod(home, 0o755)
+        shutil.copytree(robot / "quadruped", os.path.join(home, "quadruped"))
+        profile = shutil.copy(port_profile(tmp_path, path, motors), os.path.join(home, "hw.json"))
+        for p in (profile, *(os.path.join(d, f) for d, _, fs in os.walk(home) for f in fs)):
+            os.chmod(p, 0o644)
+        for d, _, _ in os.walk(home):
+            os.chmod(d, 0o755)
+        command = [sys.executable, "-m", "quadruped", "--hardware", profile, "--ticks", "6"]
+        if os.geteuid() == 0:
+            os.chown(path, 0, 0)
+            os.chmod(path, 0o600)
+            os.chmod(motors, 0o666)
+            command = ["setpriv", "--reuid=65534", "--regid=65534", "--clear-groups", *command]
+        else:
+            os.chmod(path, 0o000)
+        done = subprocess.run(command, cwd=home, capture_output=True, text=True, timeout=60,
+                              env=dict(os.environ, PYTHONDONTWRITEBYTECODE="1"))
+        check = subprocess.run(command[:-2] + ["--check-ports"], cwd=home, capture_output=True, text=True, timeout=60)
+    finally:
+        for fd in (master, slave, other, other_slave):
+            os.close(fd)
+        shutil.rmtree(home, ignore_errors=True)
+    assert done.returncode == 0, done.stderr
+    first = done.stderr.strip().splitlines()[0]
+    assert first == (f"pfc: sensors port {path}: Permission denied (this user may not open it: serial ports "
+                     "belong to the `dialout` group (`sudo usermod -aG dialout $USER`, then log in again)); "
+                     "trying again in 0.05 s"), done.stderr
+    # --check-ports says the same of each port, once, and fails
+    assert check.returncode == 1, check.stdout + check.stderr
+    assert check.stdout.splitlines() == [first[len("pfc: "):].split("; trying")[0], f"motors port {motors}: opens"]
+
+
+def test_check_ports_opens_each_port_and_exits_0_when_all_open(robot, tmp_path):
+    import os
+    a, a_slave, sensors = a_pty()
+    b, b_slave, motors = a_pty()
+    try:
+        ok = subprocess.run([sys.executable, "-m", "quadruped", "--hardware", str(port_profile(tmp_path, sensors, motors)),
+                             "--check-ports"], cwd=robot, capture_output=True, text=True, timeout=60)
+        missing = str(tmp_path / "nothing")
+        bad = subprocess.run([sys.executable, "-m", "quadruped", "--hardware",
+                              str(port_profile(tmp_path, sensors, missing)), "--check-ports"],
+                             cwd=robot, capture_output=True, text=True, timeout=60)
+        alone = subprocess.run([sys.executable, "-m", "quadruped", "--check-ports"],
+                               cwd=robot, capture_output=True, text=True, timeout=60)
+    finally:
+        for fd in (a, a_slave, b, b_slave):
+            os.close(fd)
+    assert ok.returncode == 0 and ok.stdout.splitlines() == [f"sensors port {sensors}: opens",
+                                                             f"motors port {motors}: opens"], ok.stdout + ok.stderr
+    assert bad.returncode == 1 and bad.stdout.splitlines()[0] == f"sensors port {sensors}: opens"
+    assert bad.stdout.splitlines()[1].startswith(f"motors port {missing}: No such file or directory (no such port; ")
+    assert alone.returncode == 2 and "--check-ports needs --hardware PROFILE" in alone.stderr

@@ -178,11 +178,40 @@ def load_profile(path: str, tables=None) -> dict:
     return profile
 
 
-class Link:
-    """One serial port: a reader thread, reconnection with back-off, counters."""
+def port_problem(name: str, url: str, error: BaseException) -> str:
+    """Why `url` would not open, said for a person: the port, the OS's error, and what to try."""
+    code = getattr(error, "errno", None)
+    text = str(error) or type(error).__name__
+    if code in (errno.EACCES, errno.EPERM):
+        hint = ("this user may not open it: serial ports belong to the `dialout` group "
+                "(`sudo usermod -aG dialout $USER`, then log in again)")
+    elif code in (errno.ENOENT, errno.ENODEV, errno.ENXIO):
+        hint = f"no such port; {serial_ports()}"
+    elif code == errno.EBUSY:
+        hint = "another program has it open (`fuser` names it)"
+    else:
+        hint = f"is it a serial port? {serial_ports()}"
+    return f"{name} port {url}: {text} ({hint})"
 
-    def __init__(self, url: str, baud: int, on_frame, name: str):
+
+def serial_ports() -> str:
+    """The serial ports pyserial finds on this machine, as a phrase."""
+    try:
+        from serial.tools import list_ports
+        found = sorted(p.device for p in list_ports.comports())
+    except Exception as e:               # listing is a courtesy: never a second failure
+        return f"the serial ports could not be listed ({e})"
+    return "serial ports found: " + ", ".join(found) if found else "pyserial finds no serial port on this machine"
+
+
+class Link:
+    """One serial port: a reader thread, reconnection with back-off, counters. A port that will
+    not open is said on stderr (`report`) at each attempt, with the wait before the next."""
+
+    def __init__(self, url: str, baud: int, on_frame, name: str, report=None):
         self.url, self.baud, self.on_frame, self.name = url, baud, on_frame, name
+        self.report = report              # report(message): told each failed attempt to open
+        self.problem = None               # why the port would not open, until it opens
         self.port = None
         self.reader = protocol.FrameReader()
         self.lost = 0                     # times the port was lost
@@ -222,7 +251,12 @@ class Link:
                 try:
                     port = self._open()
                     delay = 0.05
-                except Exception:
+                    if self.problem is not None:
+                        self.problem = None
+                        self._say(f"pfc: {self.name} port {self.url}: open")
+                except Exception as e:
+                    self.problem = port_problem(self.name, self.url, e)
+                    self._say(f"pfc: {self.problem}; trying again in {delay:g} s")
                     self._stop.wait(delay)
                     delay = min(delay * 2, 2.0)      # back off, up to 2 s between attempts
                     continue
@@ -244,6 +278,13 @@ class Link:
                     self.on_frame(frame)
                 except Exception:            # whatever a frame holds, the link reads on
                     self.faults += 1
+
+    def _say(self, message: str) -> None:
+        if self.report is not None:
+            try:
+                self.report(message)
+            except Exception:            # a closed stderr must not end the link
+                pass
 
     def _drop(self, port):
         """Close `port` and count one loss, unless it was dropped already (by the other thread)."""
@@ -269,6 +310,22 @@ class Link:
             return False
         self.seq = (self.seq + 1) % protocol.SEQ_MOD
         return True
+
+
+def check_ports(profile: dict, out=sys.stdout) -> bool:
+    """Open and close each port of the profile, saying how each went; True if all opened."""
+    import serial
+    ok = True
+    for name in ("sensors", "motors"):
+        url = profile[name]["port"]
+        try:
+            serial.serial_for_url(url, baudrate=profile[name].get("baud", DEFAULT_BAUD), timeout=0.02).close()
+        except Exception as e:
+            ok = False
+            print(f"{port_problem(name, url, e)}", file=out)
+        else:
+            print(f"{name} port {url}: opens", file=out)
+    return ok
 
 
 class FrameError(ValueError):
@@ -346,7 +403,8 @@ def open_log(path: str):
 
 
 class RunLoop:
-    def __init__(self, controller, tables, profile, log=None, verbose=False, clock=time.monotonic):
+    def __init__(self, controller, tables, profile, log=None, verbose=False, clock=time.monotonic,
+                 report=None):
         self.ctl, self.t, self.profile = controller, tables, profile
         self.period = profile.get("period_ms", tables.PERIOD_MS) / 1000.0
         self.deadline = profile.get("watchdog_ms", min(3 * self.period * 1000, WATCHDOG_MAX_MS)) / 1000.0
@@ -360,8 +418,8 @@ class RunLoop:
         self.lost_seen = 0                # port losses already answered with a Stop
         self.quit = threading.Event()
         s, mo = profile["sensors"], profile["motors"]
-        self.sensors = Link(s["port"], s.get("baud", DEFAULT_BAUD), self._on_sensor, "sensors")
-        self.motors = Link(mo["port"], mo.get("baud", DEFAULT_BAUD), lambda frame: None, "motors")
+        self.sensors = Link(s["port"], s.get("baud", DEFAULT_BAUD), self._on_sensor, "sensors", report)
+        self.motors = Link(mo["port"], mo.get("baud", DEFAULT_BAUD), lambda frame: None, "motors", report)
 
     def _on_sensor(self, frame):
         kind, _, fields = frame
@@ -410,6 +468,9 @@ class RunLoop:
             else:
                 self.command(d.behavior, self.ctl.strides)
                 entry.update(readings=readings, decision=d.to_dict(), behavior=d.behavior)
+        problems = {link.name: link.problem for link in (self.sensors, self.motors) if link.problem}
+        if problems:
+            entry["port_problems"] = problems              # a port that will not open, and why
         entry["counters"] = {"sensors": self.sensors.reader.counters.as_dict(), "rejected": self.rejected,
                              "lost": self.sensors.lost + self.motors.lost, "stops": self.stops,
                              "log_dropped": self.log_dropped}
