@@ -181,7 +181,7 @@ def load_profile(path: str, tables=None) -> dict:
 def port_problem(name: str, url: str, error: BaseException) -> str:
     """Why `url` would not open, said for a person: the port, the OS's error, and what to try."""
     code = getattr(error, "errno", None)
-    text = str(error) or type(error).__name__
+    text = os.strerror(code) if isinstance(code, int) else str(error) or type(error).__name__
     if code in (errno.EACCES, errno.EPERM):
         hint = ("this user may not open it: serial ports belong to the `dialout` group "
                 "(`sudo usermod -aG dialout $USER`, then log in again)")
@@ -312,9 +312,11 @@ class Link:
         return True
 
 
-def check_ports(profile: dict, out=sys.stdout) -> bool:
-    """Open and close each port of the profile, saying how each went; True if all opened."""
+def check_ports(profile: dict, out=None) -> bool:
+    """Open and close each port of the profile, saying how each went (on `out`, stdout by
+    default); True if all opened."""
     import serial
+    out = out or sys.stdout
     ok = True
     for name in ("sensors", "motors"):
         url = profile[name]["port"]
@@ -322,7 +324,7 @@ def check_ports(profile: dict, out=sys.stdout) -> bool:
             serial.serial_for_url(url, baudrate=profile[name].get("baud", DEFAULT_BAUD), timeout=0.02).close()
         except Exception as e:
             ok = False
-            print(f"{port_problem(name, url, e)}", file=out)
+            print(port_problem(name, url, e), file=out)
         else:
             print(f"{name} port {url}: opens", file=out)
     return ok

@@ -310,9 +310,11 @@ class Link:
         return True
 
 
-def check_ports(profile: dict, out=sys.stdout) -> bool:
-    """Open and close each port of the profile, saying how each went; True if all opened."""
+def check_ports(profile: dict, out=None) -> bool:
+    """Open and close each port of the profile, saying how each went (on `out`, stdout by
+    default); True if all opened."""
     import serial
+    out = out or sys.stdout
     ok = True
     for name in ("sensors", "motors"):
         url = profile[name]["port"]
@@ -320,7 +322,7 @@ def check_ports(profile: dict, out=sys.stdout) -> bool:
             serial.serial_for_url(url, baudrate=profile[name].get("baud", DEFAULT_BAUD), timeout=0.02).close()
         except Exception as e:
             ok = False
-            print(f"{port_problem(name, url, e)}", file=out)
+            print(port_problem(name, url, e), file=out)
         else:
             print(f"{name} port {url}: opens", file=out)
     return ok
