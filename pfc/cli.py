@@ -284,12 +284,36 @@ def sim(spec, world_path, mission, headless, as_json, trace, arbiter, seed, max_
                    f"final mode {metrics['final_mode']}, arbiter {metrics['arbiter']}, seed {seed}")
 
 
+def _position(text: str | None):
+    """--at: a tick (`120`) or a time in seconds (`30s`, `12.5s`)."""
+    if text is None:
+        return None
+    try:
+        return ("time_s", float(text[:-1])) if text.endswith("s") else ("tick", int(text))
+    except ValueError:
+        raise click.BadParameter(f"{text!r} is neither a tick (120) nor a time (30s)", param_hint="'--at'")
+
+
 @main.command()
 @click.argument("trace", type=click.Path(dir_okay=False))
-def replay(trace):
-    """Play a `pfc sim --trace` file back in the live view."""
+@click.option("--world", "world_path", type=click.Path(dir_okay=False),
+              help="draw this world under the run (a robot's log has none of its own)")
+@click.option("--at", "at", metavar="TICK|Ns", help="start at this tick (120) or time (30s)")
+def replay(trace, world_path, at):
+    """Play a `pfc sim --trace` file or a robot's `--log` back in the live view.
+
+    Keys: space pauses, n and b step forwards and backwards, [ and ] jump 10 s, g goes to a
+    tick (or a time, typed with s), + and - change the speed, q quits.
+
+    \b
+      pfc replay run.jsonl
+      pfc replay robot.log --at 30s
+      pfc replay robot.log --world specs/worlds/t_junction.yaml
+    """
     from .diagnostics import render_all
     from .sim.trace import TraceError, read_trace
+
+    start = _position(at)
 
     try:
         header, frames = read_trace(trace)
@@ -302,8 +326,13 @@ def replay(trace):
         sys.exit(EXIT_INVALID)
     if not (sys.stdout.isatty() and sys.stdin.isatty()):
         _fail_usage("replay needs a terminal")
+    world = _load_world(world_path) if world_path else None
     from .sim.view import TraceSource, show
-    show(TraceSource(header, frames), f"pfc replay {trace}")
+    source = TraceSource(header, frames, world)
+    if start is not None:
+        source.seek(**{start[0]: start[1]})
+    kind = "robot log" if "pfc_log" in header else "trace"
+    show(source, f"pfc replay {trace} ({kind}{', ' + header['robot'] if 'robot' in header else ''})")
 
 
 @main.command()

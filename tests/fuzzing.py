@@ -33,7 +33,42 @@ def corpus(trace_dir: pathlib.Path) -> list[tuple[str, str, bytes]]:
     out = [(kind, str(p.relative_to(SPECS)), p.read_bytes()) for kind, p in files]
     out.append(("mission", "mission.yaml", b'route: [1, 2]\nbearings: {"1-2": 0}\n'))
     out.append(("trace", "trace.jsonl", _trace(trace_dir)))
+    out.append(("trace", "robot.log", _robot_log(trace_dir)))
     return out
+
+
+def _robot_log(folder: pathlib.Path) -> bytes:
+    """A robot's log as the run loop writes it (`drivers.RunLoop`): its header, ticks that
+    stepped on simulated readings, a watchdog Stop, a refused frame's Stop, a port that would
+    not open. Six ticks: `pfc replay` reads it with the trace's judge, every truncation too."""
+    import time
+
+    from pfc.lang.loader import load
+    from pfc.runtime.drivers import RunLoop
+    from pfc.sim.engine import Simulation, compiled_controller
+    from pfc.sim.world import load_world
+
+    path = folder / "seed-robot.log"
+    if not path.exists():
+        loaded = load(str(SPECS / "quadruped.pf"))
+        package = compiled_controller(loaded.spec, loaded.sources)
+        sim = Simulation(package, load_world(str(SPECS / "worlds/t_junction.yaml")), seed=3)
+        profile = {"period_ms": 200, "sensors": {"port": "loop://", "frame": ["dist", "heading", "ir"]},
+                   "motors": {"port": "loop://"}, "calibration": {}}
+        with open(path, "ab", buffering=0) as log:
+            loop = RunLoop(package.Controller(), package.tables, profile, log)
+            loop.write_log(loop.log_header())
+            for k in range(6):
+                if k < 3:
+                    loop.latest = (time.monotonic(), sim.step()[0])
+                elif k == 3:
+                    loop.latest = None
+                elif k == 4:
+                    loop.refused = "`dist` has a reading that is not a distance in cm: -1"
+                else:
+                    loop.sensors.problem = "sensors port /dev/ttyS1: No such file or directory (no such port)"
+                loop.tick()
+    return path.read_bytes()
 
 
 def _trace(folder: pathlib.Path) -> bytes:

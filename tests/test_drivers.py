@@ -61,7 +61,11 @@ def run_controller(robot, profile, mission, log, ticks):
 
 
 def read_log(path):
-    return [json.loads(line) for line in path.read_text().splitlines()]
+    """The ticks of a robot's log, after its header (docs/protocol.md, "The robot's log")."""
+    header, *ticks = [json.loads(line) for line in path.read_text().splitlines()]
+    assert header["pfc_log"] == 1 and header["robot"] == "quadruped", header
+    assert [s[0] for s in header["sensors"]] == ["dist", "heading", "ir"] and "t" not in header
+    return ticks
 
 
 def test_the_compiled_controller_drives_the_emulated_robot(robot, tmp_path):

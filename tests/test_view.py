@@ -136,3 +136,95 @@ def test_replay_of_a_damaged_trace_says_where_before_drawing(tmp_path):
     bad.write_text("hello\n")
     r = subprocess.run(pfc_command() + ["replay", str(bad)], capture_output=True, text=True)
     assert r.returncode == 1 and f"{bad}:1:1: error: not a pfc trace" in r.stderr
+
+
+@pytest.fixture(scope="module")
+def robot_log(tmp_path_factory):
+    """A real robot's log: the compiled package against `pfc emulate` over pseudo-terminals,
+    the sensors silent from 4 s of the emulator's time to the end (the watchdog's Stops are in it
+    too)."""
+    from test_drivers import run_controller, start_emulator
+    tmp = tmp_path_factory.mktemp("robot-log")
+    emu, profile, mission = start_emulator(tmp, "--silence-at", "4", "--silence-for", "600")
+    try:
+        done = run_controller(ROOT / "generated", profile, mission, tmp / "robot.log", 130)
+    finally:
+        emu.terminate()
+        emu.wait(timeout=30)
+    assert done.returncode == 0, done.stderr
+    return tmp / "robot.log", json.loads(profile.read_text())
+
+
+def test_a_robot_log_reads_back_as_ticks_with_the_link(robot_log):
+    from pfc.sim.trace import read_trace
+    log, profile = robot_log
+    header, frames = read_trace(str(log))
+    assert header["pfc_log"] == 1 and header["ports"] == {"sensors": profile["sensors"]["port"],
+                                                           "motors": profile["motors"]["port"]}
+    assert len(frames) == 130 and [f.tick for f in frames] == list(range(1, 131))
+    assert frames[0].time_s == 0 and all(b.time_s > a.time_s for a, b in zip(frames, frames[1:]))
+    stepped = [f for f in frames if f.decision is not None]
+    assert len(stepped) > 40 and all(f.command == f.decision["behavior"] and f.readings for f in stepped)
+    # the silence: once the watchdog stopped the robot, only Stops, each with its reason
+    first = next(i for i, f in enumerate(frames) if f.link.get("watchdog") and i > 5)
+    silent = frames[first:]
+    assert len(silent) > 20 and all(f.decision is None and f.command == "Stop" and f.link["watchdog"] and
+                                    f.link["frame_age_s"] > 0.15 for f in silent)
+    frames_seen = [f.link["counters"]["sensors"]["frames"] for f in frames]
+    # frames counted as they came, none during the silence (a tick may step on a frame twice)
+    assert frames_seen == sorted(frames_seen) and len(set(frames_seen[first:])) == 1 and frames_seen[-1] > 40
+
+
+def test_replay_plays_a_robot_log_and_seeks_back_and_forth(robot_log):
+    log, _ = robot_log
+    term = Terminal("pfc-replay-log", " ".join(pfc_command()) + f" replay {log} --at 20; sleep 30")
+    try:
+        screen = term.wait_for(r"robot log, quadruped")
+        term.keys(" ")                                   # pause
+        for label in ("tick   time s  command", "link  frames", "dist ", "heading ", "ir ",
+                      "F  FL   L  BL   B  BR   R  FR"):    # the spec's order, not the JSON's
+            assert label in term.wait_for(re.escape(label)), label
+        term.keys("g", "1", "2", "Enter")
+        screen = term.wait_for(r"time +\S+ s   tick 12\b")
+        assert "n b step" in screen and "go to" in screen
+        term.keys("b")
+        term.wait_for(r"tick 11\b")
+        term.keys("]")                                   # 10 s on: into the silence at the end
+        screen = term.wait_for(r"why +watchdog: last frame")
+        assert "command   Stop" in screen and re.search(r"\d+ +\S+ +Stop +- +watchdog", screen)
+        term.keys("[")                                   # 10 s back from the end (6.5 s): the start
+        term.wait_for(r"time +0\.0 s   tick 1\b")
+        term.keys("g", "2", "s", "Enter")                # a time
+        screen = term.wait_for(r"time +2\.0 s")
+        term.keys("q")
+    finally:
+        term.close()
+
+
+def test_replay_of_a_damaged_robot_log_says_where_and_a_bad_at_is_a_usage_error(robot_log, tmp_path):
+    log, _ = robot_log
+    lines = log.read_text().splitlines()
+    header, tick_ = json.loads(lines[0]), json.loads(lines[30])
+    bad = tmp_path / "bad.log"
+    cases = [
+        ([json.dumps({**header, "pfc_log": 2})] + lines[1:], 1, "the log header: log format 2; this pfc reads format 1"),
+        (lines[:5] + [json.dumps({**tick_, "counters": {**tick_["counters"], "lost": "x"}})], 6,
+         "this tick: `counters.lost` must be a whole number, not \"x\""),
+        (lines[:5] + [json.dumps({k: v for k, v in tick_.items() if k != "behavior"})], 6, "this tick: no `behavior`"),
+        (lines[:5] + [json.dumps({**tick_, "watchdog": "yes"})], 6, "this tick: `watchdog` must be true or false"),
+        (lines[:5] + [json.dumps({**tick_, "readings": {"dist": [1, float("inf")]}})], 6,
+         "this tick: `readings.dist[1]` must be a finite number"),
+        (lines[:5] + [json.dumps({**header, "period_s": 0})] + lines[5:], 6, "the log header: `period_s` must be positive"),
+    ]
+    for body, line, message in cases:
+        bad.write_text("\n".join(body) + "\n")
+        r = subprocess.run(pfc_command() + ["replay", str(bad)], capture_output=True, text=True, timeout=60)
+        assert r.returncode == 1 and f"{bad}:{line}:" in r.stderr and message in r.stderr, (message, r.stderr)
+        assert "Traceback" not in r.stderr and "^" in r.stderr
+    # a second run appended to the same log is read on, its time from its own start
+    bad.write_text("\n".join(lines + lines) + "\n")
+    from pfc.sim.trace import read_trace
+    _, frames = read_trace(str(bad))
+    assert len(frames) == 2 * (len(lines) - 1) and frames[len(lines) - 1].time_s == 0
+    r = subprocess.run(pfc_command() + ["replay", str(log), "--at", "soon"], capture_output=True, text=True)
+    assert r.returncode == 2 and "'soon' is neither a tick (120) nor a time (30s)" in r.stderr, r.stderr

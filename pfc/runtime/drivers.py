@@ -402,6 +402,9 @@ def open_log(path: str):
     return os.fdopen(fd, "ab", buffering=0)
 
 
+LOG_FORMAT = 1         # the robot's log: a header line, then one line per tick
+
+
 class RunLoop:
     def __init__(self, controller, tables, profile, log=None, verbose=False, clock=time.monotonic,
                  report=None):
@@ -516,7 +519,18 @@ class RunLoop:
                     pass
             print(f"pfc: the log is no longer written ({e}); the robot carries on", file=sys.stderr)
 
+    def log_header(self) -> dict:
+        """The log's first line (docs/protocol.md, "The robot's log"): what `pfc replay` needs
+        to show the run without the package."""
+        t = self.t
+        return {"pfc_log": LOG_FORMAT, "robot": t.ROBOT, "arbiter": self.ctl.arbiter,
+                "period_s": self.period, "watchdog_s": self.deadline,
+                "ports": {"sensors": self.sensors.url, "motors": self.motors.url},
+                "sensors": [[name, kind, count] for name, kind, count, *_ in t.SENSORS],
+                "directions": list(t.DIRECTIONS), "modules": list(t.MODULES)}
+
     def run(self, max_ticks: int | None = None) -> None:
+        self.write_log(self.log_header())
         self.sensors.start()
         self.motors.start()
         ticks, next_at = 0, self.clock()

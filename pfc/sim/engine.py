@@ -366,6 +366,7 @@ def trace_header(sim: Simulation) -> str:
     from .world import world_to_dict
     return json.dumps({"pfc_trace": 1, "robot": sim.t.ROBOT, "seed": sim.seed, "arbiter": sim.arbiter,
                        "period_s": sim.period, "footprint": list(sim.footprint),
+                       "directions": list(sim.t.DIRECTIONS),
                        "world": world_to_dict(sim.world)}, sort_keys=True)
 
 

@@ -1,8 +1,12 @@
-"""Reading a `pfc sim --trace` file back, every line checked before the view draws any of it.
+"""Reading a `pfc sim --trace` file or a robot's log back, every line checked before the view
+draws any of it.
 
 A trace is JSON lines: a header (`pfc_trace: 1`, the world, the period), then one line per
-tick. `pfc replay` reads the whole file first, so a damaged line is an error naming its line
-and column and the field, not a crash halfway through drawing.
+tick. A robot's log (`python -m PKG --log`, docs/protocol.md "The robot's log") is a header
+(`pfc_log: 1`, the robot, its ports and sensors), then one line per control period: no pose,
+and the link's health besides the decision. `pfc replay` reads the whole file first, so a
+damaged line is an error naming its line and column and the field, not a crash halfway
+through drawing.
 """
 
 from __future__ import annotations
@@ -103,6 +107,7 @@ def _header(h: dict) -> None:
         _point(lm["at"], f"{where}.at")
         _number(lm["wide_radius"], f"{where}.wide_radius", positive=True)
         _number(lm["short_radius"], f"{where}.short_radius", positive=True)
+    _directions(h)
     if "footprint" in h:
         for i, x in enumerate(_list(h["footprint"], "footprint", 2)):
             _number(x, f"footprint[{i}]", positive=True)
@@ -112,46 +117,133 @@ def _header(h: dict) -> None:
         _dict(w["mission"], "world.mission")
 
 
+def _decision(d, where="decision") -> dict:
+    _dict(d, where, ("mode", "arbiter", "direction", "behavior", "strides", "potentials", "module_states",
+                     "vectors", "events"))
+    for key in ("mode", "arbiter", "behavior"):
+        _text(d[key], f"{where}.{key}")
+    _text(d["direction"], f"{where}.direction", optional=True)
+    _text(d.get("decider"), f"{where}.decider", optional=True)
+    for i, x in enumerate(_list(d["strides"], f"{where}.strides", 2)):
+        _int(x, f"{where}.strides[{i}]")
+    names = list(_dict(d["potentials"], f"{where}.potentials"))
+    for n in names:
+        _int(d["potentials"][n], f"{where}.potentials.{n}")
+    for module, state in _dict(d["module_states"], f"{where}.module_states").items():
+        _text(state, f"{where}.module_states.{module}")
+    for module, vector in _dict(d["vectors"], f"{where}.vectors").items():
+        _dict(vector, f"{where}.vectors.{module}", names)
+        for n in names:
+            _int(vector[n], f"{where}.vectors.{module}.{n}")
+    for i, e in enumerate(_list(d["events"], f"{where}.events")):
+        _dict(e, f"{where}.events[{i}]", ("event", "source", "id"))
+        _text(e["event"], f"{where}.events[{i}].event")
+        _text(e["source"], f"{where}.events[{i}].source")
+        if e["id"] is not None:
+            _int(e["id"], f"{where}.events[{i}].id")
+    return d
+
+
+def _readings(r, where="readings") -> dict:
+    """Readings as the run loop and the simulator log them: numbers, or lists of numbers, of
+    None, of receiver frames ({beam, id}) and of lists of those."""
+    def value(v, at, depth):
+        if v is None or isinstance(v, str) and _text(v, at):
+            return
+        if isinstance(v, dict):
+            for key, x in v.items():
+                value(x, f"{at}.{key}", depth + 1)
+        elif isinstance(v, list) and depth < 3:
+            for i, x in enumerate(v):
+                value(x, f"{at}[{i}]", depth + 1)
+        else:
+            _number(v, at)
+    for name, v in _dict(r, where).items():
+        value(v, f"{where}.{name}", 0)
+    return r
+
+
 def _tick(t: dict) -> Frame:
     _dict(t, "", ("tick", "time_s", "x", "y", "heading", "decision", "collisions"))
     for key in ("time_s", "x", "y", "heading"):
         _number(t[key], key)
-    d = _dict(t["decision"], "decision", ("mode", "arbiter", "direction", "behavior", "strides", "potentials",
-                                          "module_states", "vectors", "events"))
-    for key in ("mode", "arbiter", "behavior"):
-        _text(d[key], f"decision.{key}")
-    _text(d["direction"], "decision.direction", optional=True)
-    _text(d.get("decider"), "decision.decider", optional=True)
-    for i, x in enumerate(_list(d["strides"], "decision.strides", 2)):
-        _int(x, f"decision.strides[{i}]")
-    names = list(_dict(d["potentials"], "decision.potentials"))
-    for n in names:
-        _int(d["potentials"][n], f"decision.potentials.{n}")
-    for module, state in _dict(d["module_states"], "decision.module_states").items():
-        _text(state, f"decision.module_states.{module}")
-    for module, vector in _dict(d["vectors"], "decision.vectors").items():
-        _dict(vector, f"decision.vectors.{module}", names)
-        for n in names:
-            _int(vector[n], f"decision.vectors.{module}.{n}")
-    for i, e in enumerate(_list(d["events"], "decision.events")):
-        _dict(e, f"decision.events[{i}]", ("event", "source", "id"))
-        _text(e["event"], f"decision.events[{i}].event")
-        _text(e["source"], f"decision.events[{i}].source")
-        if e["id"] is not None:
-            _int(e["id"], f"decision.events[{i}].id")
-    return Frame(_int(t["tick"], "tick"), t["time_s"], t["x"], t["y"], t["heading"], d,
-                 _int(t["collisions"], "collisions"), _int(t.get("blocked_ticks", 0), "blocked_ticks"))
+    return Frame(_int(t["tick"], "tick"), t["time_s"], t["x"], t["y"], t["heading"], _decision(t["decision"]),
+                 _int(t["collisions"], "collisions"), _int(t.get("blocked_ticks", 0), "blocked_ticks"),
+                 readings=_readings(t["readings"]) if "readings" in t else None)
+
+
+def _directions(h: dict) -> None:
+    """The spec's direction names in its order, for the view's columns (optional)."""
+    if "directions" in h:
+        for i, n in enumerate(_list(h["directions"], "directions")):
+            _text(n, f"directions[{i}]")
+
+
+def _log_header(h: dict) -> None:
+    _dict(h, "", ("pfc_log", "robot", "period_s", "ports", "sensors"))
+    if h["pfc_log"] != 1:
+        raise _Bad(f"log format {_show(h['pfc_log'])}; this pfc reads format 1")
+    _text(h["robot"], "robot")
+    if not 0.001 <= _number(h["period_s"], "period_s", positive=True) <= 60:
+        raise _Bad(f"`period_s` must be 0.001 .. 60 s, not {_show(h['period_s'])}")
+    for name, port in _dict(h["ports"], "ports").items():
+        _text(port, f"ports.{name}")
+    _directions(h)
+    for i, s in enumerate(_list(h["sensors"], "sensors")):
+        _list(s, f"sensors[{i}]", 3)
+        _text(s[0], f"sensors[{i}][0]")
+        _text(s[1], f"sensors[{i}][1]")
+        _int(s[2], f"sensors[{i}][2]")
+
+
+LINK_FLAGS = ("watchdog", "port_lost")                    # true on a tick the loop sent Stop for them
+LINK_REASONS = ("refused", "error")                       # the words of a reading refused or a step failed
+
+
+def _log_tick(t: dict, start: float | None, tick: int) -> Frame:
+    """A run-loop tick: its time (from the run's first tick, `start`, or this one's when it is
+    the first), the command sent, and why when it was a Stop without a decision."""
+    _dict(t, "", ("t", "behavior", "counters"))
+    _number(t["t"], "t")
+    start = t["t"] if start is None else start
+    _text(t["behavior"], "behavior")
+    if "frame_age_s" in t:
+        _number(t["frame_age_s"], "frame_age_s")
+    for key in LINK_FLAGS:
+        if key in t and not isinstance(t[key], bool):
+            raise _Bad(f"`{key}` must be true or false, not {_show(t[key])}")
+    for key in LINK_REASONS:
+        if key in t:
+            _text(t[key], key)
+    for name, why in _dict(t.get("port_problems", {}), "port_problems").items():
+        _text(why, f"port_problems.{name}")
+    c = _dict(t["counters"], "counters", ("sensors", "rejected", "lost", "stops"))
+    for key, x in c.items():
+        if key == "sensors":
+            for k, n in _dict(x, "counters.sensors").items():
+                _int(n, f"counters.sensors.{k}")
+        else:
+            _int(x, f"counters.{key}")
+    decision = _decision(t["decision"]) if "decision" in t else None
+    readings = _readings(t["readings"]) if "readings" in t else None
+    link = {key: t[key] for key in ("frame_age_s", *LINK_FLAGS, *LINK_REASONS, "port_problems") if key in t}
+    link["counters"] = c
+    return Frame(tick, round(t["t"] - start, 3), None, None, None, decision, 0, 0,
+                 readings=readings, link=link, behavior=t["behavior"])
 
 
 TRACE_LIMIT = 512 * 2 ** 20    # bytes: a 600 s run writes about 1.5 MB
 
 
 def read_trace(path: str) -> tuple[dict, list[Frame]]:
-    """(header, frames) of a trace file; raises TraceError at the first line that is wrong."""
+    """(header, frames) of a trace file (`pfc sim --trace`) or of a robot's log (`python -m PKG
+    --log`); raises TraceError at the first line that is wrong. A log that several runs were
+    appended to holds a header before each: their ticks follow on, each run's time from its
+    own start."""
     text, problem = read_text(path, "trace", TRACE_LIMIT)
     if problem is not None:
         raise TraceError(problem)
-    header, frames = None, []
+    header, frames, start = None, [], None
     for number, line in enumerate(text.split("\n"), 1):
         if number > 1 and not line.strip():
             continue
@@ -160,21 +252,32 @@ def read_trace(path: str) -> tuple[dict, list[Frame]]:
         except ValueError as e:
             col = getattr(e, "colno", 1)
             what = "the header" if number == 1 else "a tick"
-            hint = "the first line must be the header `pfc sim --trace` writes" if number == 1 else None
+            hint = "the first line must be the header `pfc sim --trace` or a robot's `--log` writes" \
+                if number == 1 else None
             raise TraceError(Diagnostic(ERROR, f"not a pfc trace: {what} that is not JSON "
                                                f"({getattr(e, 'msg', e)})", Span(path, number, col, number, col + 1),
                                         hint)) from None
         except RecursionError:
             raise TraceError(Diagnostic(ERROR, "nested too deeply to be a trace line",
                                         Span(path, number, 1, number, 2))) from None
+        log = header is not None and "pfc_log" in header
+        is_log_header = isinstance(value, dict) and "pfc_log" in value
+        what = ("the log header" if is_log_header else "the trace header") if number == 1 else \
+            "the log header" if log and is_log_header else "this tick"
         try:
             if number == 1:
-                _header(value)
+                (_log_header if is_log_header else _header)(value)
                 header = value
+            elif log and is_log_header:
+                _log_header(value)               # another run, appended to the same log
+                start = None
+            elif log:
+                frames.append(_log_tick(value, start, len(frames) + 1))
+                start = value["t"] if start is None else start
             else:
                 frames.append(_tick(value))
         except _Bad as e:
-            what = "the trace header" if number == 1 else "this tick"
             raise TraceError(Diagnostic(ERROR, f"{what}: {e}", Span(path, number, 1, number, 2),
-                                        "a trace is what `pfc sim --trace` writes" if number == 1 else None)) from None
+                                        "a trace is what `pfc sim --trace` writes, a log what the robot's "
+                                        "`--log` writes" if number == 1 else None)) from None
     return header, frames

@@ -9,6 +9,7 @@ is too small instead of drawing garbage.
 
 from __future__ import annotations
 
+import bisect
 import curses
 import math
 import time
@@ -26,12 +27,19 @@ ARROWS = "↑↗→↘↓↙←↖"
 class Frame:
     tick: int
     time_s: float
-    x: float
-    y: float
-    heading: float
-    decision: dict
+    x: float | None           # None in a robot's log: the robot does not know where it is
+    y: float | None
+    heading: float | None
+    decision: dict | None     # None on a robot's tick that sent Stop without stepping
     collisions: int
     blocked_ticks: int = 0
+    readings: dict | None = None
+    link: dict | None = None  # a robot's log: the link's counters, and why a Stop was sent
+    behavior: str | None = None
+
+    @property
+    def command(self) -> str:
+        return self.decision["behavior"] if self.decision else self.behavior or "Stop"
 
 
 class SimSource:
@@ -63,24 +71,54 @@ class SimSource:
 
 
 class TraceSource:
-    """Frames read back from a `--trace` file (`pfc.sim.trace.read_trace` checked them all)."""
+    """Frames read back from a `--trace` file or a robot's log (`pfc.sim.trace.read_trace`
+    checked them all), played forwards, backwards, or from any tick or time. A log has no
+    world unless one is given."""
 
-    def __init__(self, header: dict, frames: list[Frame]):
+    def __init__(self, header: dict, frames: list[Frame], world=None):
         from .world import world_from_dict
-        self.world = world_from_dict(header["world"])
+        self.world = world if world is not None else world_from_dict(header["world"]) if "world" in header else None
         self.period = header.get("period_s", 0.2)
-        self.frames = iter(frames)
-        self.trail = [tuple(self.world.start)]
-        self.frame = None
-        self.done = False
+        self.frames = frames
+        self.at = -1                       # the index of the frame shown; -1 before the first
+        self.start = tuple(self.world.start) if self.world is not None else None
+        self.positions = [(f.x, f.y) for f in frames]
+        self.directions = header.get("directions")
+
+    @property
+    def frame(self) -> Frame | None:
+        return self.frames[self.at] if self.at >= 0 else None
+
+    @property
+    def done(self) -> bool:
+        return self.at >= len(self.frames) - 1
+
+    @property
+    def trail(self):
+        if self.start is None or not self.frames or self.frames[0].x is None:
+            return []
+        return [self.start] + self.positions[max(0, self.at - 399):self.at + 1]
 
     def step(self) -> Frame | None:
-        for frame in self.frames:
-            self.frame = frame
-            self.trail.append((frame.x, frame.y))
-            return frame
-        self.done = True
-        return None
+        if self.done:
+            return None
+        self.at += 1
+        return self.frame
+
+    def back(self) -> Frame | None:
+        self.at = max(0, self.at - 1) if self.frames else -1
+        return self.frame
+
+    def seek(self, tick: int | None = None, time_s: float | None = None) -> Frame | None:
+        """The last frame at or before `tick` (or `time_s`); the first when none is."""
+        if not self.frames:
+            return None
+        keys = [f.tick for f in self.frames] if tick is not None else [f.time_s for f in self.frames]
+        self.at = max(0, bisect.bisect_right(keys, tick if tick is not None else time_s) - 1)
+        return self.frame
+
+    def history(self, n: int) -> list[Frame]:
+        return self.frames[max(0, self.at - n + 1):self.at + 1]
 
 
 class View:
@@ -92,6 +130,7 @@ class View:
         self.speed = 2                     # index into SPEEDS: real time
         self.static = None
         self.size = None
+        self.prompt = None                 # the text typed after `g`, while it is typed
 
     # ------------------------------------------------------------ layout
     def layout(self):
@@ -99,6 +138,9 @@ class View:
         self.size = (rows, cols)
         self.map_cols = cols - PANEL - 1
         self.map_rows = rows - 2
+        if self.src.world is None:
+            self.static = {}               # a robot's log without --world: its ticks fill the left
+            return
         w, h = self.src.world.size
         # a character cell is about twice as tall as wide
         self.scale = max(w / self.map_cols, h / (2 * self.map_rows))
@@ -161,26 +203,50 @@ class View:
             if (r, c) not in self.static:
                 self.put(r + 1, c, ".")
         f = self.src.frame
-        if f is not None:
+        if f is not None and f.x is not None and self.src.world is not None:
             r, c = self.cell(f.x, f.y)
             self.put(r + 1, c, ARROWS[int(((f.heading % 360) + 22.5) // 45) % 8], curses.A_BOLD)
+        if self.src.world is None:
+            self.ticks_table()
         self.panel(cols - PANEL)
         state = "paused" if self.paused else ("fastest" if SPEEDS[self.speed] == 0 else f"x{SPEEDS[self.speed]:g}")
         if self.src.done:
             state = "finished"
+        keys = "space pause  n b step  [ ] 10 s  g go to  + - speed  q quit" if hasattr(self.src, "seek") \
+            else "space pause  n step  + - speed  q quit"
         self.put(0, 0, f" {self.title} ", curses.A_REVERSE)
-        self.put(rows - 1, 0, f" {state} | space pause  n step  + - speed  q quit ", curses.A_REVERSE)
+        if self.prompt is not None:
+            self.put(rows - 1, 0, f" go to tick, or time with s (12.5s): {self.prompt}_ ", curses.A_REVERSE)
+        else:
+            self.put(rows - 1, 0, f" {state} | {keys} ", curses.A_REVERSE)
         self.scr.refresh()
+
+    def ticks_table(self):
+        """A robot's log with no world to draw: its latest ticks, one a line."""
+        self.put(1, 0, f"{'tick':>6} {'time s':>8}  {'command':13} {'dir':4} {'mode':11} {'L':>2} {'R':>2}  note")
+        for i, f in enumerate(self.src.history(self.map_rows - 1)):
+            d = f.decision
+            note = _stop_reason(f.link, short=True) or " ".join(f"{e['event']}" for e in (d["events"] if d else []))
+            row = (f"{f.tick:6d} {f.time_s:8.2f}  {f.command[:13]:13} {(d['direction'] or '-') if d else '-':4} "
+                   f"{(d['mode'] if d else '')[:11]:11} {d['strides'][0] if d else '':>2} "
+                   f"{d['strides'][1] if d else '':>2}  {note}")
+            self.put(2 + i, 0, row[:self.map_cols], curses.A_BOLD if f is self.src.frame else 0)
 
     def panel(self, col):
         f = self.src.frame
         lines = [f"time {f.time_s:7.1f} s   tick {f.tick}" if f else "time     0.0 s"]
-        if f is not None:
+        if f is not None and f.decision is None:
+            lines += [f"command   {f.command}", f"why       {_stop_reason(f.link) or '-'}", ""]
+        if f is not None and f.decision is not None:
             d = f.decision
             lines += [f"mode      {d['mode']}", f"arbiter   {d['arbiter']}" + (f" ({d['decider']})" if d.get("decider") else ""),
                       f"direction {d['direction'] or '-'}", f"command   {d['behavior']}",
-                      f"strides   L {d['strides'][0]}  R {d['strides'][1]}", f"collisions {f.collisions}  blocked {f.blocked_ticks}", ""]
-            names = list(d["potentials"])
+                      f"strides   L {d['strides'][0]}  R {d['strides'][1]}"]
+            if f.x is not None:
+                lines.append(f"collisions {f.collisions}  blocked {f.blocked_ticks}")
+            lines.append("")
+            order = getattr(self.src, "directions", None) or []      # the spec's order, where known
+            names = [n for n in order if n in d["potentials"]] + [n for n in d["potentials"] if n not in order]
             lines.append("module   state   " + " ".join(n.rjust(3) for n in names))
             for module, state in d["module_states"].items():
                 vec = d["vectors"].get(module)
@@ -189,6 +255,21 @@ class View:
             lines.append("F" + " " * 16 + " ".join(f"{d['potentials'][n]:3d}" for n in names))
             for e in d["events"]:
                 lines.append(f"event {e['event']} from {e['source']}" + (f" id {e['id']}" if e["id"] is not None else ""))
+        if f is not None and f.readings:
+            lines.append("")
+            for name, value in f.readings.items():
+                lines.append(f"{name[:8]:8} {_reading(value)}")
+        if f is not None and f.link is not None:
+            c = f.link["counters"]
+            s = c.get("sensors", {})
+            lines += ["", f"link  frames {s.get('frames', 0)}  rejected {c['rejected']}  lost {c['lost']}  "
+                          f"stops {c['stops']}",
+                      f"      crc {s.get('bad_crc', 0)}  malformed {s.get('malformed', 0)}  "
+                      f"repeats {s.get('duplicates', 0)}  noise {s.get('noise_bytes', 0)} B"]
+            if "frame_age_s" in f.link:
+                lines.append(f"      last frame {f.link['frame_age_s']:.2f} s old")
+            for name, why in f.link.get("port_problems", {}).items():
+                lines.append(f"port  {why}")
         for i, text in enumerate(lines):
             self.put(1 + i, col, text[:PANEL - 1])
 
@@ -200,8 +281,21 @@ class View:
         last = time.monotonic()
         while True:
             key = self.scr.getch()
+            if self.prompt is not None:
+                self.type_prompt(key)
+                key = -1
             if key in (ord("q"), ord("Q"), 27):
                 return
+            if hasattr(self.src, "seek") and key in (ord("b"), ord("B"), ord("["), ord("]"), ord("g"), ord("G")):
+                self.paused = True             # looking back: hold the frame in view
+                if key in (ord("b"), ord("B")):
+                    self.src.back()
+                elif key in (ord("["), ord("]")):
+                    now = self.src.frame.time_s if self.src.frame else 0.0
+                    self.src.seek(time_s=now + (10 if key == ord("]") else -10))
+                else:
+                    self.prompt = ""
+                key = -1
             if key == ord(" "):
                 self.paused = not self.paused
             elif key in (ord("+"), ord("=")):
@@ -228,6 +322,57 @@ class View:
                     last = time.monotonic()
             self.draw()
             time.sleep(0.03 if not stepped else 0.01)
+
+
+    def type_prompt(self, key: int) -> None:
+        """One key typed after `g`: Enter goes to the tick (or the time, with `s`), Esc gives up."""
+        if key in (10, 13, curses.KEY_ENTER):
+            text, self.prompt = self.prompt.strip(), None
+            try:
+                if text.endswith("s"):
+                    self.src.seek(time_s=float(text[:-1]))
+                elif text:
+                    self.src.seek(tick=int(text))
+            except ValueError:
+                pass                           # not a tick or a time: stay where it is
+        elif key == 27:
+            self.prompt = None
+        elif key in (curses.KEY_BACKSPACE, 127, 8):
+            self.prompt = self.prompt[:-1]
+        elif 0 <= key < 128 and chr(key) in "0123456789.s" and len(self.prompt) < 12:
+            self.prompt += chr(key)
+
+
+def _reading(value, top=True) -> str:
+    """A reading, compact: distances as whole cm, a receiver as W1 / S1 (beam, landmark), - for
+    none, frames that came through one receiver together joined by +."""
+    if isinstance(value, list):
+        return (" " if top else "+").join(_reading(v, False) for v in value) or "[]"
+    if value is None:
+        return "-"
+    if isinstance(value, dict):
+        return (str(value.get("beam", "?"))[:1].upper() + str(value.get("id", "?")))
+    if isinstance(value, float):
+        return f"{value:.0f}"
+    return str(value)
+
+
+def _stop_reason(link, short=False) -> str | None:
+    """Why the robot's run loop sent Stop without stepping, in words; None when it stepped."""
+    if not link:
+        return None
+    if link.get("port_lost"):
+        return "port lost" if short else "a port was lost"
+    if "refused" in link:
+        return "refused" if short else f"refused: {link['refused']}"
+    if "error" in link:
+        return "step failed" if short else f"step failed: {link['error']}"
+    if link.get("watchdog"):
+        age = link.get("frame_age_s")
+        if age is None:
+            return "no frame yet" if short else "watchdog: no sensor frame yet"
+        return f"watchdog {age:.2f} s" if short else f"watchdog: last frame {age:.2f} s old"
+    return None
 
 
 def show(source, title: str) -> None:
