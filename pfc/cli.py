@@ -336,6 +336,39 @@ def replay(trace, world_path, at):
 
 
 @main.command()
+@click.argument("address")
+@click.option("--world", "world_path", type=click.Path(dir_okay=False), help="draw this world under the robot's ticks")
+def monitor(address, world_path):
+    """Watch a running robot live: its ticks, decisions, readings and link, as they come.
+
+    The robot sends them: start its run loop with `--telemetry udp://THIS_MACHINE:PORT` (or a
+    broadcast address), then listen here on PORT. Losing the telemetry never slows the robot.
+
+    \b
+      robot:   python -m quadruped --hardware hw.json --telemetry udp://192.168.1.20:5599
+      laptop:  pfc monitor 5599
+    """
+    from .sim.monitor import LiveSource, listen_address
+
+    try:
+        where = listen_address(address)
+    except ValueError as e:
+        raise click.BadParameter(str(e), param_hint="'ADDRESS'")
+    if not (sys.stdout.isatty() and sys.stdin.isatty()):
+        _fail_usage("monitor needs a terminal")
+    world = _load_world(world_path) if world_path else None
+    try:
+        source = LiveSource(where, world)
+    except OSError as e:
+        _fail_usage(f"cannot listen on udp://{where[0]}:{where[1]}: {e.strerror or e}")
+    from .sim.view import show
+    try:
+        show(source, f"pfc monitor udp://{source.address[0]}:{source.address[1]}")
+    finally:
+        source.close()
+
+
+@main.command()
 @click.argument("spec", type=click.Path(dir_okay=False))
 @click.option("--world", "world_path", required=True, type=click.Path(dir_okay=False), help="A world file (YAML).")
 @click.option("--mission", type=click.Path(dir_okay=False), help="A mission file (YAML) instead of the world's.")

@@ -550,3 +550,45 @@ def test_check_ports_opens_each_port_and_exits_0_when_all_open(robot, tmp_path):
     assert bad.returncode == 1 and bad.stdout.splitlines()[0] == f"sensors port {sensors}: opens"
     assert bad.stdout.splitlines()[1].startswith(f"motors port {missing}: No such file or directory (no such port; ")
     assert alone.returncode == 2 and "--check-ports needs --hardware PROFILE" in alone.stderr
+
+
+def test_telemetry_nobody_receives_or_cannot_send_never_touches_the_control_loop(robot, tmp_path):
+    """Telemetry to a port nobody listens on: every tick still logged and driven, at the period.
+    A datagram the socket cannot send is counted in `telemetry_dropped`, never raised."""
+    import socket
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]                      # free again: nobody listens there
+    emu, profile, mission = start_emulator(tmp_path)
+    log = tmp_path / "run.jsonl"
+    try:
+        done = subprocess.run([sys.executable, "-m", "quadruped", "--hardware", str(profile), "--mission", str(mission),
+                               "--log", str(log), "--ticks", "60", "--telemetry", f"udp://127.0.0.1:{port}"],
+                              cwd=robot, capture_output=True, text=True, timeout=120)
+    finally:
+        emu.terminate()
+        emu.wait(timeout=30)
+    assert done.returncode == 0 and done.stderr == "", done.stderr
+    ticks = read_log(log)
+    assert len(ticks) == 60 and sum("decision" in t for t in ticks) > 40
+    gaps = [b["t"] - a["t"] for a, b in zip(ticks, ticks[1:])]
+    assert max(gaps) < 3 * PERIOD_MS / 1000, gaps
+    assert all(t["counters"]["telemetry_dropped"] == 0 for t in ticks)
+
+    sys.path.insert(0, str(robot))
+    from quadruped.drivers import Telemetry
+    sender = Telemetry(f"udp://127.0.0.1:{port}")
+    sender.send({"t": 1.0, "payload": "x" * 100_000})    # more than a datagram holds
+    sender.send({"t": 2.0})
+    assert sender.dropped == 1 and sender.seq == 2
+    sender.close()
+
+
+def test_a_bad_telemetry_address_is_a_usage_error(robot, tmp_path):
+    profile = port_profile(tmp_path, "loop://", "loop://")
+    for args, message in ((["--hardware", str(profile), "--telemetry", "tcp://x:1"], "expected udp://HOST:PORT"),
+                          (["--hardware", str(profile), "--telemetry", "udp://host.invalid:5599"], "host.invalid: "),
+                          (["--telemetry", "udp://127.0.0.1:5599"], "--telemetry needs --hardware PROFILE")):
+        done = subprocess.run([sys.executable, "-m", "quadruped", *args, "--ticks", "1"],
+                              cwd=robot, capture_output=True, text=True, timeout=60)
+        assert done.returncode == 2 and message in done.stderr and "Traceback" not in done.stderr, done.stderr

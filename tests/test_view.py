@@ -228,3 +228,75 @@ def test_replay_of_a_damaged_robot_log_says_where_and_a_bad_at_is_a_usage_error(
     assert len(frames) == 2 * (len(lines) - 1) and frames[len(lines) - 1].time_s == 0
     r = subprocess.run(pfc_command() + ["replay", str(log), "--at", "soon"], capture_output=True, text=True)
     assert r.returncode == 2 and "'soon' is neither a tick (120) nor a time (30s)" in r.stderr, r.stderr
+
+
+def free_udp_port() -> int:
+    import socket
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_monitor_shows_a_running_robot_live_and_says_when_it_falls_silent(tmp_path):
+    """`pfc monitor` in a real terminal; the compiled package against `pfc emulate` over ptys,
+    sending its telemetry over UDP on loopback."""
+    import sys
+    from test_drivers import start_emulator
+    port = free_udp_port()
+    term = Terminal("pfc-monitor", " ".join(pfc_command()) + f" monitor 127.0.0.1:{port}; sleep 30")
+    emu, profile, mission = start_emulator(tmp_path)
+    try:
+        term.wait_for(rf"waiting for telemetry on udp://127\.0\.0\.1:{port}")
+        robot = subprocess.Popen([sys.executable, "-m", "quadruped", "--hardware", str(profile), "--mission", str(mission),
+                                  "--telemetry", f"udp://127.0.0.1:{port}", "--ticks", "80"],
+                                 cwd=ROOT / "generated", stderr=subprocess.PIPE, text=True)
+        screen = term.wait_for(r"quadruped: \d+ datagrams, 0 missed, 0 not log lines")
+        first = tick(term.wait_for(r"time +\S+ s   tick \d+"))
+        for label in ("tick   time s  command", "link  frames", "telemetry datagrams not sent 0", "dist ", " live "):
+            assert label in term.wait_for(re.escape(label)), label
+        time.sleep(1)
+        later = tick(term.wait_for(r"time +\S+ s   tick \d+"))
+        assert later > first + 5                         # it follows the robot, tick by tick
+        assert robot.wait(timeout=60) == 0, robot.stderr.read()
+        screen = term.wait_for(r"quadruped: \d+ datagrams, 0 missed, 0 not log lines, silent \d")
+        assert tick(re.search(r"time .*", screen).group(0)) == 80   # every tick came (loopback loses none)
+        term.keys("q")
+    finally:
+        term.close()
+        emu.terminate()
+        emu.wait(timeout=30)
+
+
+def test_the_monitor_counts_missed_and_foreign_datagrams_and_keeps_the_good_ones(robot_log):
+    """Real UDP on loopback: the log's own lines sent as the run loop sends them, a gap in `seq`,
+    and datagrams that are no log line (garbage, a tick of the wrong shape)."""
+    import socket
+    from pfc.sim.monitor import LiveSource, listen_address
+    log, _ = robot_log
+    header, *ticks = [json.loads(x) for x in log.read_text().splitlines()]
+    clock = [100.0]
+    source = LiveSource(("127.0.0.1", 0), clock=lambda: clock[0])
+    assert listen_address("5599") == ("0.0.0.0", 5599) and listen_address("udp://10.0.0.2:7") == ("10.0.0.2", 7)
+    out = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    try:
+        assert source.status.startswith("waiting for telemetry on udp://127.0.0.1:")
+        sent = [dict(header, seq=1)] + [dict(t, seq=i) for i, t in enumerate(ticks[:10], 2)]
+        del sent[4]                                      # seq 5 lost on the way
+        for d in sent:
+            out.sendto(json.dumps(d).encode(), source.address)
+        for junk in (b"\xff\xfe", b"[1, 2]", json.dumps({**ticks[0], "behavior": 5, "seq": 12}).encode()):
+            out.sendto(junk, source.address)
+        deadline = time.monotonic() + 5
+        while source.received < len(sent) + 3 and time.monotonic() < deadline:
+            source.step()
+            time.sleep(0.01)
+        assert source.header["robot"] == "quadruped" and len(source.frames) == 9
+        assert [f.time_s for f in source.frames] == [round(t["t"] - ticks[0]["t"], 3) for t in ticks[:10] if t is not ticks[3]]
+        assert (source.received, source.missed, source.rejected) == (len(sent) + 3, 1, 3)
+        assert source.status == f"quadruped: {len(sent) + 3} datagrams, 1 missed, 3 not log lines"
+        clock[0] += 5
+        assert source.status.endswith(", silent 5.0 s")
+        assert source.step() is None                     # nothing new
+    finally:
+        out.close()
+        source.close()

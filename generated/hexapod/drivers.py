@@ -405,15 +405,61 @@ def open_log(path: str):
 
 
 LOG_FORMAT = 1         # the robot's log: a header line, then one line per tick
+TELEMETRY_MAX = 60_000  # bytes: a datagram; a tick's line is about 2 kB
+
+
+class Telemetry:
+    """Each tick's log line as one UDP datagram to `udp://HOST:PORT` (`pfc monitor` listens).
+    UDP because a send never waits: the socket is non-blocking and a datagram the network or a
+    full buffer cannot take is dropped and counted, so control never waits on a laptop that
+    went away; no connection to keep, and a broadcast address lets any machine on the network
+    watch. Each datagram carries `seq`, so the monitor counts what it missed."""
+
+    def __init__(self, url: str):
+        import socket
+        self.host, self.port = telemetry_address(url)
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_BROADCAST, 1)
+        self.sock.setblocking(False)
+        self.seq = 0
+        self.dropped = 0                 # datagrams not sent (a full buffer, no route, refused)
+
+    def send(self, entry: dict) -> None:
+        self.seq += 1
+        data = json.dumps(dict(entry, seq=self.seq), sort_keys=True, default=_plain).encode()
+        try:
+            if len(data) > TELEMETRY_MAX:
+                raise OSError("too large for a datagram")
+            self.sock.sendto(data, (self.host, self.port))
+        except OSError:                  # never the control loop's problem
+            self.dropped += 1
+
+    def close(self) -> None:
+        self.sock.close()
+
+
+def telemetry_address(url: str) -> tuple[str, int]:
+    """(host, port) of `udp://HOST:PORT`; ValueError saying what is expected otherwise."""
+    import socket
+    rest = url[len("udp://"):] if url.startswith("udp://") else None
+    host, _, port = (rest or "").rpartition(":")
+    if not host or not port.isdigit() or not 0 < int(port) < 65536:
+        raise ValueError(f"expected udp://HOST:PORT (the machine running `pfc monitor`), not {url!r}")
+    try:
+        return socket.gethostbyname(host.strip("[]")), int(port)
+    except OSError as e:
+        raise ValueError(f"{host}: {e}") from None
 
 
 class RunLoop:
     def __init__(self, controller, tables, profile, log=None, verbose=False, clock=time.monotonic,
-                 report=None):
+                 report=None, telemetry: Telemetry | None = None):
         self.ctl, self.t, self.profile = controller, tables, profile
         self.period = profile.get("period_ms", tables.PERIOD_MS) / 1000.0
         self.deadline = profile.get("watchdog_ms", min(3 * self.period * 1000, WATCHDOG_MAX_MS)) / 1000.0
         self.log, self.verbose, self.clock = log, verbose, clock
+        self.telemetry = telemetry
+        self.ticks_sent = 0
         self.latest = None                # (receive time, readings)
         self.rejected = 0                 # frames that arrived intact but were not valid readings
         self.refused = None               # why the newest such frame was refused, until the next valid one
@@ -479,7 +525,14 @@ class RunLoop:
         entry["counters"] = {"sensors": self.sensors.reader.counters.as_dict(), "rejected": self.rejected,
                              "lost": self.sensors.lost + self.motors.lost, "stops": self.stops,
                              "log_dropped": self.log_dropped}
+        if self.telemetry is not None:
+            entry["counters"]["telemetry_dropped"] = self.telemetry.dropped
         self.write_log(entry)
+        if self.telemetry is not None:
+            self.ticks_sent += 1
+            if self.ticks_sent % max(1, round(1.0 / self.period)) == 0:
+                self.telemetry.send(self.log_header())     # once a second: a monitor may start late
+            self.telemetry.send(entry)
         return entry
 
     def write_log(self, entry) -> None:
@@ -533,6 +586,8 @@ class RunLoop:
 
     def run(self, max_ticks: int | None = None) -> None:
         self.write_log(self.log_header())
+        if self.telemetry is not None:
+            self.telemetry.send(self.log_header())
         self.sensors.start()
         self.motors.start()
         ticks, next_at = 0, self.clock()
@@ -550,6 +605,8 @@ class RunLoop:
             self.command(STOP, self.ctl.strides)          # on the way out, always stop the robot
             self.sensors.close()
             self.motors.close()
+            if self.telemetry is not None:
+                self.telemetry.close()
 
 
 def _plain(value):

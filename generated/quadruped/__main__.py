@@ -25,6 +25,8 @@ def main(argv=None):
     parser.add_argument("--log", help="write every tick here as a JSON line")
     parser.add_argument("--verbose", action="store_true", help="a status line on the terminal")
     parser.add_argument("--ticks", type=int, help="stop after this many control periods")
+    parser.add_argument("--telemetry", metavar="udp://HOST:PORT",
+                        help="with --hardware: send each tick to `pfc monitor` on HOST (never waits for it)")
     parser.add_argument("--check-ports", action="store_true",
                         help="with --hardware: open each port of the profile, say how it went, and exit 0 if all opened")
     args = parser.parse_args(argv)
@@ -43,8 +45,8 @@ def main(argv=None):
         ctl = Controller(None, args.arbiter)
     if args.hardware:
         return run_hardware(ctl, args)
-    if args.check_ports:
-        parser.error("--check-ports needs --hardware PROFILE")
+    if args.check_ports or args.telemetry:
+        parser.error(f"{'--check-ports' if args.check_ports else '--telemetry'} needs --hardware PROFILE")
     for line in _lines(sys.stdin.buffer):
         if line is not None and not line.strip():
             continue
@@ -80,7 +82,7 @@ def run_hardware(ctl, args):
     import signal
 
     from . import tables
-    from .drivers import RunLoop, check_ports, load_profile, open_log
+    from .drivers import RunLoop, Telemetry, check_ports, load_profile, open_log
 
     try:
         profile = load_profile(args.hardware, tables)
@@ -94,9 +96,15 @@ def run_hardware(ctl, args):
     except OSError as e:
         print(f"python -m quadruped: error: {args.log}: {e.strerror}", file=sys.stderr)
         return 2
+    try:
+        telemetry = Telemetry(args.telemetry) if args.telemetry else None
+    except (OSError, ValueError) as e:
+        print(f"python -m quadruped: error: --telemetry: {e}", file=sys.stderr)
+        return 2
+
     def report(message):         # a port that will not open: said at each attempt, on its own line
         print(("\n" if args.verbose else "") + message, file=sys.stderr, flush=True)
-    loop = RunLoop(ctl, tables, profile, log, args.verbose, report=report)
+    loop = RunLoop(ctl, tables, profile, log, args.verbose, report=report, telemetry=telemetry)
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: loop.quit.set())
     try:

@@ -25,8 +25,8 @@ class TraceError(Exception):
         self.diagnostic = diagnostic
 
 
-class _Bad(Exception):
-    """A field that does not have the shape `pfc sim --trace` writes."""
+class BadLine(Exception):
+    """A field that does not have the shape `pfc sim --trace` or the robot's log writes."""
 
 
 LARGEST = 1e9       # cm, s or degrees: anything larger is no trace pfc wrote
@@ -35,17 +35,17 @@ LARGEST = 1e9       # cm, s or degrees: anything larger is no trace pfc wrote
 def _number(value, where, positive=False):
     if isinstance(value, bool) or not isinstance(value, (int, float)) or \
             (isinstance(value, float) and not math.isfinite(value)):
-        raise _Bad(f"`{where}` must be a finite number, not {_show(value)}")
+        raise BadLine(f"`{where}` must be a finite number, not {_show(value)}")
     if abs(value) > LARGEST:
-        raise _Bad(f"`{where}` is too large: {_show(value)}")
+        raise BadLine(f"`{where}` is too large: {_show(value)}")
     if positive and value <= 0:
-        raise _Bad(f"`{where}` must be positive, not {_show(value)}")
+        raise BadLine(f"`{where}` must be positive, not {_show(value)}")
     return value
 
 
 def _int(value, where):
     if isinstance(value, bool) or not isinstance(value, int):
-        raise _Bad(f"`{where}` must be a whole number, not {_show(value)}")
+        raise BadLine(f"`{where}` must be a whole number, not {_show(value)}")
     return value
 
 
@@ -53,26 +53,26 @@ def _text(value, where, optional=False):
     if optional and value is None:
         return value
     if not isinstance(value, str):
-        raise _Bad(f"`{where}` must be a string, not {_show(value)}")
+        raise BadLine(f"`{where}` must be a string, not {_show(value)}")
     if not value.isprintable():
-        raise _Bad(f"`{where}` holds a control character: {_show(value)}")
+        raise BadLine(f"`{where}` holds a control character: {_show(value)}")
     return value
 
 
 def _list(value, where, length=None):
     if not isinstance(value, list) or (length is not None and len(value) != length):
-        raise _Bad(f"`{where}` must be a list" + (f" of {length}" if length is not None else "")
+        raise BadLine(f"`{where}` must be a list" + (f" of {length}" if length is not None else "")
                    + f", not {_show(value)}")
     return value
 
 
 def _dict(value, where, keys=()):
     if not isinstance(value, dict):
-        raise _Bad(f"`{where}` must be an object, not {_show(value)}" if where else
+        raise BadLine(f"`{where}` must be an object, not {_show(value)}" if where else
                    f"the line must be a JSON object, not {_show(value)}")
     for key in keys:
         if key not in value:
-            raise _Bad(f"`{where}` has no `{key}`" if where else f"no `{key}`")
+            raise BadLine(f"`{where}` has no `{key}`" if where else f"no `{key}`")
     return value
 
 
@@ -88,9 +88,9 @@ def _show(value) -> str:
 def _header(h: dict) -> None:
     _dict(h, "", ("pfc_trace", "world"))
     if h["pfc_trace"] != 1:
-        raise _Bad(f"trace format {_show(h['pfc_trace'])}; this pfc reads format 1")
+        raise BadLine(f"trace format {_show(h['pfc_trace'])}; this pfc reads format 1")
     if "period_s" in h and not 0.001 <= _number(h["period_s"], "period_s", positive=True) <= 60:
-        raise _Bad(f"`period_s` must be 0.001 .. 60 s, not {_show(h['period_s'])}")
+        raise BadLine(f"`period_s` must be 0.001 .. 60 s, not {_show(h['period_s'])}")
     w = _dict(h["world"], "world", ("name", "size", "walls", "obstacles", "landmarks", "start", "heading"))
     _text(w["name"], "world.name")
     _point(w["size"], "world.size")
@@ -179,13 +179,13 @@ def _directions(h: dict) -> None:
             _text(n, f"directions[{i}]")
 
 
-def _log_header(h: dict) -> None:
+def check_log_header(h: dict) -> None:
     _dict(h, "", ("pfc_log", "robot", "period_s", "ports", "sensors"))
     if h["pfc_log"] != 1:
-        raise _Bad(f"log format {_show(h['pfc_log'])}; this pfc reads format 1")
+        raise BadLine(f"log format {_show(h['pfc_log'])}; this pfc reads format 1")
     _text(h["robot"], "robot")
     if not 0.001 <= _number(h["period_s"], "period_s", positive=True) <= 60:
-        raise _Bad(f"`period_s` must be 0.001 .. 60 s, not {_show(h['period_s'])}")
+        raise BadLine(f"`period_s` must be 0.001 .. 60 s, not {_show(h['period_s'])}")
     for name, port in _dict(h["ports"], "ports").items():
         _text(port, f"ports.{name}")
     _directions(h)
@@ -200,7 +200,7 @@ LINK_FLAGS = ("watchdog", "port_lost")                    # true on a tick the l
 LINK_REASONS = ("refused", "error")                       # the words of a reading refused or a step failed
 
 
-def _log_tick(t: dict, start: float | None, tick: int) -> Frame:
+def log_frame(t: dict, start: float | None, tick: int) -> Frame:
     """A run-loop tick: its time (from the run's first tick, `start`, or this one's when it is
     the first), the command sent, and why when it was a Stop without a decision."""
     _dict(t, "", ("t", "behavior", "counters"))
@@ -211,7 +211,7 @@ def _log_tick(t: dict, start: float | None, tick: int) -> Frame:
         _number(t["frame_age_s"], "frame_age_s")
     for key in LINK_FLAGS:
         if key in t and not isinstance(t[key], bool):
-            raise _Bad(f"`{key}` must be true or false, not {_show(t[key])}")
+            raise BadLine(f"`{key}` must be true or false, not {_show(t[key])}")
     for key in LINK_REASONS:
         if key in t:
             _text(t[key], key)
@@ -266,17 +266,17 @@ def read_trace(path: str) -> tuple[dict, list[Frame]]:
             "the log header" if log and is_log_header else "this tick"
         try:
             if number == 1:
-                (_log_header if is_log_header else _header)(value)
+                (check_log_header if is_log_header else _header)(value)
                 header = value
             elif log and is_log_header:
-                _log_header(value)               # another run, appended to the same log
+                check_log_header(value)               # another run, appended to the same log
                 start = None
             elif log:
-                frames.append(_log_tick(value, start, len(frames) + 1))
+                frames.append(log_frame(value, start, len(frames) + 1))
                 start = value["t"] if start is None else start
             else:
                 frames.append(_tick(value))
-        except _Bad as e:
+        except BadLine as e:
             raise TraceError(Diagnostic(ERROR, f"{what}: {e}", Span(path, number, 1, number, 2),
                                         "a trace is what `pfc sim --trace` writes, a log what the robot's "
                                         "`--log` writes" if number == 1 else None)) from None

@@ -212,9 +212,12 @@ class View:
         state = "paused" if self.paused else ("fastest" if SPEEDS[self.speed] == 0 else f"x{SPEEDS[self.speed]:g}")
         if self.src.done:
             state = "finished"
+        elif getattr(self.src, "live", False):
+            state = "paused" if self.paused else "live"
         keys = "space pause  n b step  [ ] 10 s  g go to  + - speed  q quit" if hasattr(self.src, "seek") \
-            else "space pause  n step  + - speed  q quit"
-        self.put(0, 0, f" {self.title} ", curses.A_REVERSE)
+            else "space pause  q quit" if getattr(self.src, "live", False) else "space pause  n step  + - speed  q quit"
+        status = getattr(self.src, "status", None)
+        self.put(0, 0, f" {self.title} " + (f"| {status} " if status else ""), curses.A_REVERSE)
         if self.prompt is not None:
             self.put(rows - 1, 0, f" go to tick, or time with s (12.5s): {self.prompt}_ ", curses.A_REVERSE)
         else:
@@ -266,6 +269,8 @@ class View:
                           f"stops {c['stops']}",
                       f"      crc {s.get('bad_crc', 0)}  malformed {s.get('malformed', 0)}  "
                       f"repeats {s.get('duplicates', 0)}  noise {s.get('noise_bytes', 0)} B"]
+            if "telemetry_dropped" in c:
+                lines.append(f"      telemetry datagrams not sent {c['telemetry_dropped']}")
             if "frame_age_s" in f.link:
                 lines.append(f"      last frame {f.link['frame_age_s']:.2f} s old")
             for name, why in f.link.get("port_problems", {}).items():
@@ -306,7 +311,9 @@ class View:
                 curses.update_lines_cols()
                 self.layout()
             stepped = False
-            if self.paused:
+            if getattr(self.src, "live", False):
+                stepped = not self.paused and self.src.step() is not None   # the newest, as it comes
+            elif self.paused:
                 if key in (ord("n"), ord("N")) and not self.src.done:
                     self.src.step()
                     stepped = True
