@@ -481,9 +481,25 @@ def hardware(profile, spec, output):
 @click.option("--reopen-at", type=float, help="Close and reopen both ports at this second (needs --link-dir).")
 @click.option("--record", type=click.Path(dir_okay=False),
               help="Write each command the locomotion board received, with its time, and the fault's window (JSON).")
+@click.option("--run", "package", type=click.Path(file_okay=False, exists=True),
+              help="Start this compiled package against the emulated boards and show the run (hardware in the loop).")
+@click.option("--trace", "trace_path", type=click.Path(dir_okay=False), help="With --run: write a trace pfc replay plays.")
+@click.option("--robot-log", type=click.Path(dir_okay=False), help="With --run: the package's own --log.")
+@click.option("--arbiter", type=click.Choice(["potential", "subsumption"]), help="With --run: the package's arbiter.")
+@click.option("--headless", is_flag=True, help="With --run: no view; print the metrics as JSON.")
 def emulate(spec, world_path, profile_path, ports_file, seed, max_time, corrupt, drop, silence_at, silence_for,
-            fault, fault_at, fault_for, link_dir, reopen_at, record):
-    """Serve the simulated robot's boards on pseudo-terminals for a compiled controller."""
+            fault, fault_at, fault_for, link_dir, reopen_at, record, package, trace_path, robot_log, arbiter, headless):
+    """Serve the simulated robot's boards on pseudo-terminals for a compiled controller.
+
+    With --run PACKAGE it also starts the package against them, as the robot runs it, and shows
+    the emulated robot live with the package's own decisions (or, --headless, prints the
+    metrics); faults apply as without it. q, the time limit, the goal, or the package exiting
+    ends the run: the package gets SIGTERM (it sends Stop), then the boards close.
+
+    \b
+      pfc emulate specs/quadruped.pf --world specs/worlds/t_junction.yaml \\
+          --hardware specs/hardware/quadruped.yaml --run generated/quadruped --trace hil.jsonl
+    """
     import json
 
     from .sim.emulate import Emulator, write_ports
@@ -511,6 +527,15 @@ def emulate(spec, world_path, profile_path, ports_file, seed, max_time, corrupt,
     except OSError as e:                  # a link folder that is a file, or holds a folder named `sensors`
         where = f"--link-dir {link_dir}" if link_dir else "pseudo-terminals"
         _fail_usage(f"{where}: {e.strerror or e}" + (f": {e.filename}" if e.filename else ""))
+    if package is not None:
+        _hardware_in_the_loop(emulator, package, profile_path, max_time, arbiter, robot_log, trace_path, headless,
+                              record, spec, world.name)
+        return
+    for flag, value in (("--trace", trace_path), ("--robot-log", robot_log), ("--arbiter", arbiter),
+                        ("--headless", headless)):
+        if value:
+            emulator.close()
+            _fail_usage(f"{flag} goes with --run PACKAGE")
     ports = emulator.ports()
     click.echo(f"sensors: {ports['sensors']}\nmotors: {ports['motors']}", err=True)
     if ports_file:
@@ -528,6 +553,53 @@ def emulate(spec, world_path, profile_path, ports_file, seed, max_time, corrupt,
     if record:
         _write_output(record, json.dumps({"fault": metrics["fault"], "commands": emulator.commands}))
     click.echo(json.dumps(metrics))
+
+
+def _hardware_in_the_loop(emulator, package, profile_path, max_time, arbiter, robot_log, trace_path, headless,
+                          record, spec, world_name):
+    import json
+    import os
+
+    from .sim.engine import trace_header
+    from .sim.hil import HilSource
+
+    if not os.path.isfile(os.path.join(package, "__main__.py")):
+        emulator.close()
+        _fail_usage(f"--run {package}: not a compiled package (no __main__.py): pfc compile writes one")
+    if not headless and not (sys.stdout.isatty() and sys.stdin.isatty()):
+        emulator.close()
+        _fail_usage("the view needs a terminal: give --headless")
+    trace = None
+    if trace_path:
+        try:
+            trace = open(trace_path, "w", encoding="utf-8")
+        except OSError as e:
+            emulator.close()
+            _fail_usage(f"{trace_path}: cannot write: {e.strerror or e}")
+        trace.write(trace_header(emulator.sim) + "\n")
+    source = HilSource(emulator, package, profile_path, max_time, arbiter, robot_log, trace)
+    try:
+        if headless:
+            source.run_headless()
+        else:
+            from .sim.view import show
+            show(source, f"pfc emulate {spec} on {world_name}, running {os.path.basename(package.rstrip(os.sep))}")
+    except KeyboardInterrupt:
+        pass
+    finally:
+        source.end("closed")
+        errors = source.package_errors()
+        source.close()
+        if trace is not None:
+            trace.close()
+    metrics = source.metrics()
+    if record:
+        _write_output(record, json.dumps({"fault": metrics["fault"], "commands": emulator.commands}))
+    if metrics["package_exit"] != 0 and errors.strip():
+        click.echo(f"pfc: the package exited {metrics['package_exit']}:\n{errors.rstrip()}", err=True)
+    click.echo(json.dumps(metrics))
+    if metrics["ended"] == "the package exited" and metrics["package_exit"] != 0:
+        sys.exit(EXIT_INVALID)
 
 
 @main.command()

@@ -592,3 +592,53 @@ def test_a_bad_telemetry_address_is_a_usage_error(robot, tmp_path):
         done = subprocess.run([sys.executable, "-m", "quadruped", *args, "--ticks", "1"],
                               cwd=robot, capture_output=True, text=True, timeout=60)
         assert done.returncode == 2 and message in done.stderr and "Traceback" not in done.stderr, done.stderr
+
+
+def test_hardware_in_the_loop_in_one_command_with_a_fault_a_trace_and_the_robots_log(tmp_path):
+    """`pfc emulate --run`: the package started against the emulated boards over real ptys, its
+    decisions in the trace beside the emulated pose, the silence answered with Stops, and at the
+    end SIGTERM: the package sends Stop and exits 0, then the boards close."""
+    from pfc.sim.trace import read_trace
+    trace, log = tmp_path / "hil.jsonl", tmp_path / "robot.log"
+    hw = tmp_path / "hw.yaml"
+    hw.write_text(f"period_ms: {PERIOD_MS}\nwatchdog_ms: {WATCHDOG_MS}\n"
+                  "sensors: {port: /dev/ttyS1, baud: 115200, frame: [dist, heading, ir]}\n"
+                  "motors: {port: /dev/ttyS2, baud: 115200}\n"
+                  "calibration:\n  dist: {a: 2034, b: 50, c: 4.5}\n  heading: {scale: 45, offset: 0}\n")
+    done = subprocess.run(pfc_command() + ["emulate", "specs/quadruped.pf", "--world", "specs/worlds/t_junction.yaml",
+                                           "--hardware", str(hw), "--run", "generated/quadruped", "--headless",
+                                           "--max-time", "6", "--silence-at", "2", "--silence-for", "1.5",
+                                           "--trace", str(trace), "--robot-log", str(log)],
+                          cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    metrics = json.loads(done.stdout.splitlines()[-1])
+    assert metrics["ended"] == "the time limit" and metrics["package_exit"] == 0
+    assert metrics["last_command"] == "Stop"                      # its last word, on SIGTERM
+    assert metrics["fault"]["kind"] == "silence" and metrics["telemetry"]["missed"] == 0
+    header, frames = read_trace(str(trace))
+    assert header["pfc_trace"] == 1 and header["world"]["name"] == "t-junction"
+    assert len(frames) == metrics["ticks"] > 80
+    decided = [f for f in frames if f.decision is not None]
+    assert len(decided) > 40 and {f.decision["behavior"] for f in decided} >= {"GoForward"}
+    # the emulated robot moved on the package's commands, and stood while the sensors were silent
+    assert metrics["path_length_cm"] > 10 and (frames[-1].x, frames[-1].y) != (frames[0].x, frames[0].y)
+    silent = [f for f in frames if 2.4 <= f.time_s <= 3.4]
+    assert silent and all(f.command == "Stop" for f in silent)
+    ticks = read_log(log)                                          # the package's own log, format 1
+    assert any(t.get("watchdog") for t in ticks) and sum("decision" in t for t in ticks) > 40
+
+
+def test_hardware_in_the_loop_says_why_when_the_package_will_not_run(tmp_path):
+    """The hexapod's package against the quadruped's boards refuses the profile: the run ends,
+    the package's own words on stderr, exit 1; a folder that is no package is a usage error."""
+    base = pfc_command() + ["emulate", "specs/quadruped.pf", "--world", "specs/worlds/t_junction.yaml",
+                            "--hardware", "specs/hardware/quadruped.yaml", "--headless", "--max-time", "30"]
+    done = subprocess.run(base + ["--run", "generated/hexapod"], cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert done.returncode == 1 and "pfc: the package exited 2:" in done.stderr, done.stderr
+    assert "python -m hexapod: error: " in done.stderr and "Traceback" not in done.stderr
+    assert json.loads(done.stdout.splitlines()[-1])["ended"] == "the package exited"
+    done = subprocess.run(base + ["--run", "specs"], cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert done.returncode == 2 and "not a compiled package" in done.stderr, done.stderr
+    done = subprocess.run(base[:-3] + ["--trace", str(tmp_path / "t.jsonl"), "--max-time", "1"], cwd=ROOT,
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 2 and "--trace goes with --run PACKAGE" in done.stderr, done.stderr

@@ -300,3 +300,28 @@ def test_the_monitor_counts_missed_and_foreign_datagrams_and_keeps_the_good_ones
     finally:
         out.close()
         source.close()
+
+
+def test_hardware_in_the_loop_is_shown_live_and_q_stops_the_package_then_the_boards(tmp_path):
+    import os
+    cmd = " ".join(pfc_command()) + (" emulate specs/quadruped.pf --world specs/worlds/t_junction.yaml "
+                                     "--hardware specs/hardware/quadruped.yaml --run generated/quadruped "
+                                     "--max-time 120")
+    term = Terminal("pfc-hil", cmd + "; echo EXIT=$?; sleep 30")
+    try:
+        screen = term.wait_for(r"running quadruped \| package pid \d+, telemetry [1-9]\d* datagrams", timeout=60)
+        pid = int(re.search(r"package pid (\d+)", screen).group(1))
+        screen = term.wait_for(r"command   GoForward")
+        for label in ("#####", "link  frames", "dist ", "module   state", " live "):
+            assert label in screen, label
+        assert any(ch in screen for ch in "↑↗→↘↓↙←↖")             # the emulated robot, on the map
+        first = tick(screen)
+        later = tick(term.wait_for(rf"tick (?!{first}\b)\d+"))
+        assert later > first
+        term.keys("q")
+        screen = term.wait_for(r"EXIT=0")
+        metrics = json.loads(re.search(r'(\{"ticks".*\})\s*EXIT=0', screen.replace("\n", "")).group(1))
+        assert metrics["ended"] == "closed" and metrics["package_exit"] == 0 and metrics["last_command"] == "Stop"
+        assert not os.path.exists(f"/proc/{pid}")             # the package is gone, not left running
+    finally:
+        term.close()

@@ -25,6 +25,8 @@ def main(argv=None):
     parser.add_argument("--log", help="write every tick here as a JSON line")
     parser.add_argument("--verbose", action="store_true", help="a status line on the terminal")
     parser.add_argument("--ticks", type=int, help="stop after this many control periods")
+    parser.add_argument("--sensors-port", metavar="PORT", help="with --hardware: this port, not the profile's")
+    parser.add_argument("--motors-port", metavar="PORT", help="with --hardware: this port, not the profile's")
     parser.add_argument("--telemetry", metavar="udp://HOST:PORT",
                         help="with --hardware: send each tick to `pfc monitor` on HOST (never waits for it)")
     parser.add_argument("--check-ports", action="store_true",
@@ -45,8 +47,10 @@ def main(argv=None):
         ctl = Controller(None, args.arbiter)
     if args.hardware:
         return run_hardware(ctl, args)
-    if args.check_ports or args.telemetry:
-        parser.error(f"{'--check-ports' if args.check_ports else '--telemetry'} needs --hardware PROFILE")
+    given = [flag for flag, value in (("--check-ports", args.check_ports), ("--telemetry", args.telemetry),
+                                      ("--sensors-port", args.sensors_port), ("--motors-port", args.motors_port)) if value]
+    if given:
+        parser.error(f"{given[0]} needs --hardware PROFILE")
     for line in _lines(sys.stdin.buffer):
         if line is not None and not line.strip():
             continue
@@ -89,6 +93,9 @@ def run_hardware(ctl, args):
     except (OSError, ValueError, RecursionError) as e:
         print(f"python -m quadruped: error: {args.hardware}: {e}", file=sys.stderr)
         return 2
+    for board, port in (("sensors", args.sensors_port), ("motors", args.motors_port)):
+        if port is not None:
+            profile[board]["port"] = port     # as `pfc emulate --run` starts it: the emulated boards' ptys
     if args.check_ports:
         return 0 if check_ports(profile) else 1
     try:

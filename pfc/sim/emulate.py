@@ -66,6 +66,7 @@ class Emulator:
         self.command = None               # (name, left, right) last received
         self.sent = self.received = self.seq = 0
         self.ticks = 0
+        self.readings = None              # what the sensor board read last, in cm and degrees
         self._command_index = {name: i for i, name in enumerate(self.t.COMMANDS)}
 
     def _open_ports(self):
@@ -186,7 +187,8 @@ class Emulator:
             self.close() if unplug else self._open_ports()
             self.unplugged = unplug
         if not unplug:
-            self.send_sensors(sim.readings(near), now)
+            self.readings = sim.readings(near)
+            self.send_sensors(self.readings, now)
             self.read_commands()
         if self.command is not None:
             name, left, right = self.command

@@ -167,9 +167,12 @@ def _tick(t: dict) -> Frame:
     _dict(t, "", ("tick", "time_s", "x", "y", "heading", "decision", "collisions"))
     for key in ("time_s", "x", "y", "heading"):
         _number(t[key], key)
-    return Frame(_int(t["tick"], "tick"), t["time_s"], t["x"], t["y"], t["heading"], _decision(t["decision"]),
+    # `pfc emulate --run`'s trace: a tick the package sent Stop without deciding has no decision
+    decision = None if t["decision"] is None and "behavior" in t else _decision(t["decision"])
+    return Frame(_int(t["tick"], "tick"), t["time_s"], t["x"], t["y"], t["heading"], decision,
                  _int(t["collisions"], "collisions"), _int(t.get("blocked_ticks", 0), "blocked_ticks"),
-                 readings=_readings(t["readings"]) if "readings" in t else None)
+                 readings=_readings(t["readings"]) if t.get("readings") is not None else None,
+                 behavior=_text(t["behavior"], "behavior") if "behavior" in t else None)
 
 
 def _directions(h: dict) -> None:

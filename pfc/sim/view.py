@@ -312,7 +312,17 @@ class View:
                 self.layout()
             stepped = False
             if getattr(self.src, "live", False):
-                stepped = not self.paused and self.src.step() is not None   # the newest, as it comes
+                # a live source runs whatever the view does (a robot does not pause): pausing
+                # holds the screen as it was; it is drawn when something changed, or twice a second
+                was_done = self.src.done
+                stepped = self.src.step() is not None
+                changed = key != -1 or self.src.done != was_done
+                if changed or not self.paused and (stepped or time.monotonic() - last >= 0.5):
+                    last = time.monotonic()
+                    self.draw()
+                else:
+                    time.sleep(0.005)
+                continue
             elif self.paused:
                 if key in (ord("n"), ord("N")) and not self.src.done:
                     self.src.step()
