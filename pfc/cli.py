@@ -487,8 +487,11 @@ def hardware(profile, spec, output):
 @click.option("--robot-log", type=click.Path(dir_okay=False), help="With --run: the package's own --log.")
 @click.option("--arbiter", type=click.Choice(["potential", "subsumption"]), help="With --run: the package's arbiter.")
 @click.option("--headless", is_flag=True, help="With --run: no view; print the metrics as JSON.")
+@click.option("--telemetry", multiple=True, metavar="udp://HOST:PORT",
+              help="With --run: the package's telemetry to `pfc monitor` there as well.")
 def emulate(spec, world_path, profile_path, ports_file, seed, max_time, corrupt, drop, silence_at, silence_for,
-            fault, fault_at, fault_for, link_dir, reopen_at, record, package, trace_path, robot_log, arbiter, headless):
+            fault, fault_at, fault_for, link_dir, reopen_at, record, package, trace_path, robot_log, arbiter, headless,
+            telemetry):
     """Serve the simulated robot's boards on pseudo-terminals for a compiled controller.
 
     With --run PACKAGE it also starts the package against them, as the robot runs it, and shows
@@ -529,10 +532,10 @@ def emulate(spec, world_path, profile_path, ports_file, seed, max_time, corrupt,
         _fail_usage(f"{where}: {e.strerror or e}" + (f": {e.filename}" if e.filename else ""))
     if package is not None:
         _hardware_in_the_loop(emulator, package, profile_path, max_time, arbiter, robot_log, trace_path, headless,
-                              record, spec, world.name)
+                              record, spec, world.name, telemetry)
         return
     for flag, value in (("--trace", trace_path), ("--robot-log", robot_log), ("--arbiter", arbiter),
-                        ("--headless", headless)):
+                        ("--headless", headless), ("--telemetry", telemetry)):
         if value:
             emulator.close()
             _fail_usage(f"{flag} goes with --run PACKAGE")
@@ -556,7 +559,7 @@ def emulate(spec, world_path, profile_path, ports_file, seed, max_time, corrupt,
 
 
 def _hardware_in_the_loop(emulator, package, profile_path, max_time, arbiter, robot_log, trace_path, headless,
-                          record, spec, world_name):
+                          record, spec, world_name, telemetry=()):
     import json
     import os
 
@@ -566,6 +569,13 @@ def _hardware_in_the_loop(emulator, package, profile_path, max_time, arbiter, ro
     if not os.path.isfile(os.path.join(package, "__main__.py")):
         emulator.close()
         _fail_usage(f"--run {package}: not a compiled package (no __main__.py): pfc compile writes one")
+    from .runtime.drivers import telemetry_address
+    for url in telemetry:
+        try:
+            telemetry_address(url)
+        except ValueError as e:
+            emulator.close()
+            _fail_usage(f"--telemetry: {e}")
     if not headless and not (sys.stdout.isatty() and sys.stdin.isatty()):
         emulator.close()
         _fail_usage("the view needs a terminal: give --headless")
@@ -577,7 +587,7 @@ def _hardware_in_the_loop(emulator, package, profile_path, max_time, arbiter, ro
             emulator.close()
             _fail_usage(f"{trace_path}: cannot write: {e.strerror or e}")
         trace.write(trace_header(emulator.sim) + "\n")
-    source = HilSource(emulator, package, profile_path, max_time, arbiter, robot_log, trace)
+    source = HilSource(emulator, package, profile_path, max_time, arbiter, robot_log, trace, telemetry)
     try:
         if headless:
             source.run_headless()

@@ -325,3 +325,40 @@ def test_hardware_in_the_loop_is_shown_live_and_q_stops_the_package_then_the_boa
         assert not os.path.exists(f"/proc/{pid}")             # the package is gone, not left running
     finally:
         term.close()
+
+
+def test_one_hil_command_watched_live_by_pfc_monitor_then_replayed(tmp_path):
+    """Issue 15's whole loop: `pfc emulate --run` (the package against the emulated boards over
+    ptys) sends its telemetry to a `pfc monitor` as well, which shows it live; its trace then
+    plays in `pfc replay`."""
+    port = free_udp_port()
+    monitor = Terminal("pfc-hil-monitor", " ".join(pfc_command()) + f" monitor 127.0.0.1:{port}; sleep 30")
+    trace = tmp_path / "hil.jsonl"
+    try:
+        monitor.wait_for(r"waiting for telemetry")
+        hil = subprocess.Popen(pfc_command() + ["emulate", "specs/quadruped.pf", "--world", "specs/worlds/t_junction.yaml",
+                                                "--hardware", "specs/hardware/quadruped.yaml", "--run", "generated/quadruped",
+                                                "--headless", "--max-time", "8", "--trace", str(trace),
+                                                "--telemetry", f"udp://127.0.0.1:{port}"],
+                               cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        screen = monitor.wait_for(r"quadruped: \d+ datagrams, 0 missed", timeout=60)
+        screen = monitor.wait_for(r"command   GoForward")
+        assert "link  frames" in screen and "dist " in screen
+        out, err = hil.communicate(timeout=120)
+        assert hil.returncode == 0, err
+        metrics = json.loads(out.splitlines()[-1])
+        # the monitor saw what the package sent: as many ticks as the package ran
+        screen = monitor.wait_for(r"silent \d")
+        assert metrics["telemetry"]["missed"] == 0 and tick(re.search(r"time .*", screen).group(0)) >= 30
+        monitor.keys("q")
+    finally:
+        monitor.close()
+    replay = Terminal("pfc-hil-replay", " ".join(pfc_command()) + f" replay {trace} --at 10; sleep 30")
+    try:
+        replay.wait_for(r"pfc replay .* \(trace, quadruped\)")
+        replay.keys(" ")
+        screen = replay.wait_for(r"command   GoForward")
+        assert any(ch in screen for ch in "↑↗→↘↓↙←↖") and "#####" in screen
+        replay.keys("q")
+    finally:
+        replay.close()

@@ -27,8 +27,9 @@ def main(argv=None):
     parser.add_argument("--ticks", type=int, help="stop after this many control periods")
     parser.add_argument("--sensors-port", metavar="PORT", help="with --hardware: this port, not the profile's")
     parser.add_argument("--motors-port", metavar="PORT", help="with --hardware: this port, not the profile's")
-    parser.add_argument("--telemetry", metavar="udp://HOST:PORT",
-                        help="with --hardware: send each tick to `pfc monitor` on HOST (never waits for it)")
+    parser.add_argument("--telemetry", metavar="udp://HOST:PORT", action="append",
+                        help="with --hardware: send each tick to `pfc monitor` on HOST (never waits for it); "
+                             "give it again for more monitors")
     parser.add_argument("--check-ports", action="store_true",
                         help="with --hardware: open each port of the profile, say how it went, and exit 0 if all opened")
     args = parser.parse_args(argv)
@@ -104,7 +105,7 @@ def run_hardware(ctl, args):
         print(f"python -m wheeled: error: {args.log}: {e.strerror}", file=sys.stderr)
         return 2
     try:
-        telemetry = Telemetry(args.telemetry) if args.telemetry else None
+        telemetry = Telemetry(*args.telemetry) if args.telemetry else None
     except (OSError, ValueError) as e:
         print(f"python -m wheeled: error: --telemetry: {e}", file=sys.stderr)
         return 2

@@ -409,15 +409,15 @@ TELEMETRY_MAX = 60_000  # bytes: a datagram; a tick's line is about 2 kB
 
 
 class Telemetry:
-    """Each tick's log line as one UDP datagram to `udp://HOST:PORT` (`pfc monitor` listens).
+    """Each tick's log line as one UDP datagram to each `udp://HOST:PORT` (`pfc monitor` listens).
     UDP because a send never waits: the socket is non-blocking and a datagram the network or a
     full buffer cannot take is dropped and counted, so control never waits on a laptop that
     went away; no connection to keep, and a broadcast address lets any machine on the network
     watch. Each datagram carries `seq`, so the monitor counts what it missed."""
 
-    def __init__(self, url: str):
+    def __init__(self, *urls: str):
         import socket
-        self.host, self.port = telemetry_address(url)
+        self.destinations = [telemetry_address(url) for url in urls]
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_BROADCAST, 1)
         self.sock.setblocking(False)
@@ -427,12 +427,13 @@ class Telemetry:
     def send(self, entry: dict) -> None:
         self.seq += 1
         data = json.dumps(dict(entry, seq=self.seq), sort_keys=True, default=_plain).encode()
-        try:
-            if len(data) > TELEMETRY_MAX:
-                raise OSError("too large for a datagram")
-            self.sock.sendto(data, (self.host, self.port))
-        except OSError:                  # never the control loop's problem
-            self.dropped += 1
+        for destination in self.destinations:
+            try:
+                if len(data) > TELEMETRY_MAX:
+                    raise OSError("too large for a datagram")
+                self.sock.sendto(data, destination)
+            except OSError:              # never the control loop's problem
+                self.dropped += 1
 
     def close(self) -> None:
         self.sock.close()

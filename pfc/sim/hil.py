@@ -29,7 +29,7 @@ class HilSource:
     live = True
 
     def __init__(self, emulator, package: str, profile_path: str, max_time: float, arbiter=None,
-                 robot_log: str | None = None, trace=None):
+                 robot_log: str | None = None, trace=None, telemetry=()):
         self.emu, self.max_time, self.trace = emulator, max_time, trace
         self.world, self.period = emulator.sim.world, emulator.period
         self.trail = emulator.sim.trail
@@ -44,6 +44,8 @@ class HilSource:
         command = [sys.executable, "-m", os.path.basename(package), "--hardware", os.path.abspath(profile_path),
                    "--sensors-port", ports["sensors"], "--motors-port", ports["motors"], "--mission", mission,
                    "--telemetry", "udp://%s:%d" % self.telemetry.address]
+        for url in telemetry:                 # more monitors: `pfc monitor` elsewhere
+            command += ["--telemetry", url]
         if arbiter:
             command += ["--arbiter", arbiter]
         if robot_log:
