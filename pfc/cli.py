@@ -130,12 +130,14 @@ def compile_(spec, output, strict):
     package = os.path.basename(os.path.normpath(output))
     if package_name_problem(package):
         _fail_usage(package_name_problem(package))
-    loaded, _, ok = _load_checked(spec, strict)
+    loaded, diagnostics, ok = _load_checked(spec, strict)
     if not ok:
         click.echo(f"{spec}: not compiled; {output} is unchanged", err=True)
         sys.exit(EXIT_INVALID)
+    warnings = sum(not d.is_error for d in diagnostics)
+    checks = {"errors": 0, "warnings": warnings, "clean": warnings == 0}     # what a hot reload asks for
     try:
-        write_package(render(loaded.spec, loaded.sources, package), output)
+        write_package(render(loaded.spec, loaded.sources, package, checks), output)
     except (CompileError, OSError) as e:
         click.echo(f"pfc: error: {e}; {output} is unchanged", err=True)
         sys.exit(EXIT_INVALID)
@@ -613,26 +615,46 @@ def _hardware_in_the_loop(emulator, package, profile_path, max_time, arbiter, ro
 
 
 @main.command()
-@click.argument("package", type=click.Path(file_okay=False, exists=True))
+@click.argument("package", required=False, type=click.Path(file_okay=False, exists=True))
 @click.option("--to", "target", required=True, help="A local folder, or [user@]host:/path over ssh.")
 @click.option("--dry-run", is_flag=True, help="Say what would change; change nothing.")
+@click.option("--reload", "reload", is_flag=True,
+              help="Have the loop running with --reload-from TARGET switch to it (once it verifies there).")
+@click.option("--list", "list_", is_flag=True, help="List the versions on the target: which is current, which previous.")
+@click.option("--rollback", is_flag=True, help="Make the previous version current again (with --reload: live).")
 @click.option("--port", type=int, help="ssh port.")
 @click.option("--identity", type=click.Path(dir_okay=False), help="ssh private key.")
 @click.option("--ssh-option", "ssh_options", multiple=True, help="Passed to ssh and scp as -o OPTION.")
-def deploy(package, target, dry_run, port, identity, ssh_options):
-    """Copy a compiled PACKAGE to the robot: versioned, checked, swapped in atomically."""
-    from .deploy import DeployError, deploy_local, deploy_ssh, parse_target
+def deploy(package, target, dry_run, reload, list_, rollback, port, identity, ssh_options):
+    """Copy a compiled PACKAGE to the robot: versioned, checked, swapped in atomically.
 
+    \b
+      pfc deploy generated/quadruped --to robot@192.168.1.7:/opt/pfc --reload
+      pfc deploy --to robot@192.168.1.7:/opt/pfc --list
+      pfc deploy --to robot@192.168.1.7:/opt/pfc --rollback --reload
+    """
+    from . import deploy as d
+
+    if list_ and rollback:
+        _fail_usage("--list and --rollback: give one of them")
+    if (list_ or rollback) and package:
+        _fail_usage(f"--{'list' if list_ else 'rollback'} takes no PACKAGE: it works on what is on the target")
+    if not (list_ or rollback) and not package:
+        _fail_usage("give the PACKAGE to deploy (or --list, or --rollback)")
     try:
-        host, path = parse_target(target)
-        if host is None:
-            steps = deploy_local(package, path, dry_run)
+        host, path = d.parse_target(target)
+        options = (["-p", str(port)] if port else []) + (["-i", identity] if identity else [])
+        for opt in ssh_options:
+            options += ["-o", opt]
+        if list_:
+            steps = d.versions_local(path) if host is None else d.versions_ssh(host, path, options)
+        elif rollback:
+            steps = d.rollback_local(path, reload) if host is None else d.rollback_ssh(host, path, options, reload)
+        elif host is None:
+            steps = d.deploy_local(package, path, dry_run, reload)
         else:
-            options = (["-p", str(port)] if port else []) + (["-i", identity] if identity else [])
-            for opt in ssh_options:
-                options += ["-o", opt]
-            steps = deploy_ssh(package, host, path, options, dry_run)
-    except DeployError as e:
+            steps = d.deploy_ssh(package, host, path, options, dry_run, reload)
+    except d.DeployError as e:
         click.echo(f"pfc: error: {e}", err=True)
         sys.exit(EXIT_INVALID)
     except OSError as e:

@@ -4,6 +4,8 @@ The target holds versioned folders and a `current` link:
 
     TARGET/versions/<package>-<spec sha256, 12 hex>/<package>/...
     TARGET/current -> versions/<...>
+    TARGET/previous -> versions/<...>     what was current before (`--rollback` goes back to it)
+    TARGET/reload                         with `--reload`: the version a running loop should switch to
 
 A new version is copied beside the live one under a temporary name, its files are checked
 against the manifest's hashes where they landed, and only then is it renamed into place and
@@ -22,7 +24,7 @@ import shutil
 import subprocess
 
 from .codegen import MANIFEST, package_name_problem, read_manifest
-from .runtime.drivers import read_file
+from .runtime.drivers import RELOAD, file_problems, read_file, version_id
 from .util import abandoned, remove, scratch
 
 
@@ -49,19 +51,7 @@ def verified_package(folder: str) -> tuple[str, dict]:
             or not isinstance(manifest.get("files"), dict):
         raise DeployError(f"{folder}/{MANIFEST} was not written by pfc compile")
     _check_names(folder, manifest)
-    problems = []
-    for name, digest in sorted(manifest["files"].items()):
-        path = os.path.join(folder, name)
-        if not os.path.isfile(path):
-            problems.append(f"{name} is missing")
-            continue
-        try:
-            if _sha(path) != digest:
-                problems.append(f"{name} does not match the manifest (edited after compiling?)")
-        except OSError as e:
-            problems.append(f"{name} cannot be read: {e.strerror or e}")
-    extra = sorted(set(os.listdir(folder)) - set(manifest["files"]) - {MANIFEST, "__pycache__"})
-    problems += [f"{name} is not in the manifest" for name in extra]
+    problems = file_problems(folder, manifest)       # the same test a reloading robot makes
     if problems:
         raise DeployError(f"refusing to deploy {folder}: " + "; ".join(problems))
     return os.path.basename(folder), manifest
@@ -84,10 +74,6 @@ def _check_names(folder: str, manifest: dict) -> None:
             raise DeployError(f"{folder}/{MANIFEST}: {str(name)[:60]!r} is not a file name of a package")
         if not isinstance(digest, str) or not _SHA.fullmatch(digest):
             raise DeployError(f"{folder}/{MANIFEST}: the hash of {name} is not a SHA-256 in hex")
-
-
-def version_id(package: str, manifest: dict) -> str:
-    return f"{package}-{manifest['spec_sha256'][:12]}"
 
 
 def parse_target(target: str):
@@ -136,7 +122,48 @@ def _local_current(root: str) -> dict | None:
         return {"version": version, "files": {}}
 
 
-def deploy_local(folder: str, root: str, dry_run: bool = False) -> list[str]:
+def _link(root: str, name: str, target: str) -> None:
+    """root/name -> target, swapped in with one rename."""
+    tmp = os.path.join(scratch(root, name), "link")
+    os.symlink(target, tmp)
+    os.replace(tmp, os.path.join(root, name))
+    os.rmdir(os.path.dirname(tmp))
+
+
+def request_reload(root: str, vid: str) -> str:
+    """Name `vid` in root/reload, in one rename: a loop started with --reload-from picks it up."""
+    from .util import write_bytes_atomic
+    write_bytes_atomic(os.path.join(root, RELOAD), (vid + "\n").encode())
+    return f"{root}/{RELOAD}: {vid} (a loop running with --reload-from {root} switches to it once it verifies)"
+
+
+def versions_local(root: str) -> list[str]:
+    """The deployed versions, newest first, which is current and which previous."""
+    names = {}
+    for name in ("current", "previous"):
+        link = os.path.join(root, name)
+        names[name] = os.path.basename(os.readlink(link)) if os.path.islink(link) else None
+    folder = os.path.join(root, "versions")
+    if not os.path.isdir(folder):
+        raise DeployError(f"{root}: nothing is deployed here (no versions/)")
+    found = sorted((v for v in os.listdir(folder) if not v.startswith(".")),
+                   key=lambda v: -os.stat(os.path.join(folder, v)).st_mtime_ns)
+    return [v + "".join(f"  ({k})" for k, x in names.items() if x == v) for v in found]
+
+
+def rollback_local(root: str, reload: bool = False) -> list[str]:
+    """current back to the previous version (and previous to what was current)."""
+    current, previous = (os.path.join(root, n) for n in ("current", "previous"))
+    if not os.path.islink(previous):
+        raise DeployError(f"{root}: no previous version to roll back to")
+    was, back = os.readlink(current), os.readlink(previous)
+    _link(root, "current", back)
+    _link(root, "previous", was)
+    steps = [f"{root}/current -> {back} (was {was})"]
+    return steps + ([request_reload(root, os.path.basename(back))] if reload else [])
+
+
+def deploy_local(folder: str, root: str, dry_run: bool = False, reload: bool = False) -> list[str]:
     package, manifest = verified_package(folder)
     real_root, real_package = os.path.realpath(root), os.path.realpath(folder)
     if os.path.commonpath([real_root, real_package]) == real_package:
@@ -150,7 +177,7 @@ def deploy_local(folder: str, root: str, dry_run: bool = False) -> list[str]:
     for leftover in abandoned(versions, "copy") + abandoned(root, "current"):
         remove(leftover)                   # what a deploy killed midway left behind
     if steps[0].endswith("nothing to do"):
-        return steps
+        return steps + ([request_reload(root, vid)] if reload else [])
     os.makedirs(versions, exist_ok=True)
     final = os.path.join(versions, vid)
     if not os.path.isdir(final):
@@ -165,11 +192,12 @@ def deploy_local(folder: str, root: str, dry_run: bool = False) -> list[str]:
         except BaseException:
             shutil.rmtree(tmp, ignore_errors=True)
             raise
-    link_tmp = os.path.join(scratch(root, "current"), "link")
-    os.symlink(os.path.join("versions", vid), link_tmp)
-    os.replace(link_tmp, os.path.join(root, "current"))            # the one step that goes live
-    os.rmdir(os.path.dirname(link_tmp))
-    return steps + [f"{root}/current -> versions/{vid}"]
+    current = os.path.join(root, "current")
+    if os.path.islink(current):
+        _link(root, "previous", os.readlink(current))               # what --rollback goes back to
+    _link(root, "current", os.path.join("versions", vid))          # the one step that goes live
+    steps.append(f"{root}/current -> versions/{vid}")
+    return steps + ([request_reload(root, vid)] if reload else [])
 
 
 # ---------------------------------------------------------------- over ssh
@@ -181,7 +209,39 @@ def _ssh(host, options, command: str, check=True) -> subprocess.CompletedProcess
     return done
 
 
-def deploy_ssh(folder: str, host: str, root: str, options=(), dry_run: bool = False) -> list[str]:
+def _ssh_reload(host, options, root: str, vid: str) -> str:
+    q = shlex.quote
+    _ssh(host, options, f"printf '%s\\n' {q(vid)} > {q(root)}/.{RELOAD}.new && mv -f {q(root)}/.{RELOAD}.new "
+                        f"{q(root)}/{RELOAD}")
+    return f"{host}:{root}/{RELOAD}: {vid} (a loop running with --reload-from {root} switches to it once it verifies)"
+
+
+def versions_ssh(host, root: str, options=()) -> list[str]:
+    q = shlex.quote
+    done = _ssh(host, options, f"cd {q(root)} && readlink current; echo; readlink previous; echo; "
+                               f"ls -t versions", check=False)
+    if done.returncode != 0:
+        raise DeployError(f"{host}:{root}: nothing is deployed here ({done.stderr.strip()})")
+    current, _, rest = done.stdout.partition("\n\n")
+    previous, _, listing = rest.partition("\n\n")
+    names = {"current": os.path.basename(current.strip()), "previous": os.path.basename(previous.strip())}
+    return [v + "".join(f"  ({k})" for k, x in names.items() if x == v) for v in listing.split() if v]
+
+
+def rollback_ssh(host, root: str, options=(), reload: bool = False) -> list[str]:
+    q = shlex.quote
+    done = _ssh(host, options, f"cd {q(root)} && was=$(readlink current) && back=$(readlink previous) && "
+                               f"ln -sfn \"$back\" .current.new && mv -T .current.new current && "
+                               f"ln -sfn \"$was\" .previous.new && mv -T .previous.new previous && "
+                               f"echo \"$back\" && echo \"$was\"", check=False)
+    if done.returncode != 0 or len(done.stdout.split()) != 2:
+        raise DeployError(f"{host}:{root}: no previous version to roll back to")
+    back, was = done.stdout.split()
+    steps = [f"{host}:{root}/current -> {back} (was {was})"]
+    return steps + ([_ssh_reload(host, options, root, os.path.basename(back))] if reload else [])
+
+
+def deploy_ssh(folder: str, host: str, root: str, options=(), dry_run: bool = False, reload: bool = False) -> list[str]:
     package, manifest = verified_package(folder)
     vid = version_id(package, manifest)
     q = shlex.quote
@@ -195,8 +255,10 @@ def deploy_ssh(folder: str, host: str, root: str, options=(), dry_run: bool = Fa
         except (ValueError, KeyError):
             current = {"version": os.path.basename(first.strip()), "files": {}}
     steps = plan(package, manifest, current)
-    if dry_run or steps[0].endswith("nothing to do"):
+    if dry_run:
         return steps
+    if steps[0].endswith("nothing to do"):
+        return steps + ([_ssh_reload(host, options, root, vid)] if reload else [])
     tmp = f"{root}/versions/.{vid}.tmp"
     _ssh(host, options, f"mkdir -p {q(root)}/versions && rm -rf {q(tmp)} && mkdir -p {q(tmp)}")
     port_options = [o.replace("-p", "-P", 1) if o.startswith("-p") else o for o in options]
@@ -215,5 +277,8 @@ def deploy_ssh(folder: str, host: str, root: str, options=(), dry_run: bool = Fa
     _ssh(host, options,
          f"set -e; if [ ! -d {q(final)} ]; then mkdir {q(tmp)}.pkg && mv {q(tmp)} {q(tmp)}.pkg/{q(package)} "
          f"&& mv {q(tmp)}.pkg {q(final)}; else rm -rf {q(tmp)}; fi; "
+         f"if [ -L {q(root)}/current ]; then ln -sfn \"$(readlink {q(root)}/current)\" {q(root)}/.previous.new "
+         f"&& mv -T {q(root)}/.previous.new {q(root)}/previous; fi; "
          f"ln -sfn versions/{q(vid)} {q(root)}/.current.new && mv -T {q(root)}/.current.new {q(root)}/current")
-    return steps + [f"{host}:{root}/current -> versions/{vid}"]
+    steps.append(f"{host}:{root}/current -> versions/{vid}")
+    return steps + ([_ssh_reload(host, options, root, vid)] if reload else [])

@@ -20,9 +20,13 @@ COMPILED = [p for p in EXAMPLES if "common" not in p.parts]
 
 
 def rendered(path, package=None):
+    """What `pfc compile` writes for `path`, its checks' outcome in the manifest included."""
+    from pfc.check import check_spec
     loaded = load(str(path))
     assert loaded.spec is not None and not loaded.diagnostics
-    return render(loaded.spec, loaded.sources, package or path.stem)
+    warnings = sum(not d.is_error for d in check_spec(loaded.spec))
+    return render(loaded.spec, loaded.sources, package or path.stem,
+                  {"errors": 0, "warnings": warnings, "clean": warnings == 0})
 
 
 @pytest.mark.parametrize("path", COMPILED, ids=lambda p: p.name)

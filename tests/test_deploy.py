@@ -262,3 +262,120 @@ def test_a_package_named_after_a_module_it_needs_is_refused(tmp_path, name):
     shutil.copytree(ROOT / "generated" / "quadruped", renamed, ignore=shutil.ignore_patterns("__pycache__"))
     r = run_pfc("deploy", str(renamed), "--to", str(tmp_path / "robot"))
     assert r.returncode == 1 and "would hide the module" in r.stderr and not (tmp_path / "robot").exists()
+
+
+# ---------------------------------------------------------------- issue 15: hot reload, proved first
+
+def variant(tmp_path, name, old, new):
+    """specs/quadruped.pf with one edit, compiled by `pfc compile` into tmp_path/name/quadruped."""
+    text = (ROOT / "specs/quadruped.pf").read_text()
+    assert old in text
+    spec = tmp_path / f"{name}.pf"
+    spec.write_text(text.replace(old, new))
+    out = tmp_path / name / "quadruped"
+    r = run_pfc("compile", str(spec), "-o", str(out))
+    assert r.returncode == 0, r.stderr
+    return out, json.loads((out / "manifest.json").read_text())
+
+
+LEAD = "    state Lead initial {\n        peak at bearing(heading): TOP, within 45: 5, within 90: 3, else 0\n"
+
+
+def test_hot_reload_switches_at_a_tick_with_one_stop_and_refuses_what_is_not_proved(package, tmp_path):
+    """A loop over real ptys (the package against `pfc emulate`) started with --reload-from:
+    `pfc deploy --reload` of a new version switches it within one period with one Stop; a
+    version whose checks warned, and one whose files were changed on the robot, are refused
+    and the running version drives on."""
+    sys.path.insert(0, str(ROOT / "tests"))
+    from test_drivers import PERIOD_MS, read_log, start_emulator
+    from pfc.runtime.drivers import version_id
+    robot = tmp_path / "robot"
+    assert run_pfc("deploy", str(package), "--to", str(robot)).returncode == 0
+    v1 = version_id("quadruped", json.loads((package / "manifest.json").read_text()))
+    v2_pkg, v2 = variant(tmp_path, "v2", LEAD, LEAD.replace("within 45: 5", "within 45: 4"))
+    warned, warned_manifest = variant(tmp_path, "warned", LEAD, LEAD + "        emit spare\n")
+    v3_pkg, v3 = variant(tmp_path, "v3", LEAD, LEAD.replace("within 90: 3", "within 90: 2"))
+    assert warned_manifest["checks"] == {"errors": 0, "warnings": 1, "clean": False} and v2["checks"]["clean"]
+
+    emu, profile, mission = start_emulator(tmp_path, max_time=60)
+    log = tmp_path / "run.jsonl"
+    loop = subprocess.Popen([sys.executable, "-m", "quadruped", "--hardware", str(profile), "--mission", str(mission),
+                             "--log", str(log), "--ticks", "140", "--reload-from", str(robot)],
+                            cwd=robot / "current", stderr=subprocess.PIPE, text=True)
+    try:
+        time.sleep(1.5)
+        r = run_pfc("deploy", str(v2_pkg), "--to", str(robot), "--reload")
+        asked = time.monotonic()
+        assert r.returncode == 0 and f"reload: {version_id('quadruped', v2)}" in r.stdout, r.stderr
+        time.sleep(1.0)
+        r = run_pfc("deploy", str(warned), "--to", str(robot), "--reload")     # deploys: the robot refuses it
+        assert r.returncode == 0, r.stderr
+        time.sleep(1.0)
+        assert run_pfc("deploy", str(v3_pkg), "--to", str(robot)).returncode == 0
+        step = robot / "versions" / version_id("quadruped", v3) / "quadruped" / "step.py"
+        step.write_text(step.read_text() + "\n# changed on the robot\n")
+        r = run_pfc("deploy", str(v3_pkg), "--to", str(robot), "--reload")    # already current: asks again
+        assert r.returncode == 0 and "already current" in r.stdout, r.stdout + r.stderr
+        _, err = loop.communicate(timeout=60)
+    finally:
+        if loop.poll() is None:
+            loop.kill()
+        emu.terminate()
+        emu.wait(timeout=30)
+    assert loop.returncode == 0, err
+    ticks = read_log(log)
+    swaps = [i for i, t in enumerate(ticks) if "reloaded" in t]
+    assert len(swaps) == 1 and ticks[swaps[0]]["reloaded"] == {"from": v1, "to": version_id("quadruped", v2)}
+    at = swaps[0]
+    # within one period of the request (the next tick), and the only Stop around it
+    assert ticks[at]["t"] - asked <= PERIOD_MS / 1000 + 0.03, (ticks[at]["t"], asked)
+    assert ticks[at]["behavior"] == "Stop" and all("decision" in t for t in ticks[at - 5:at] + ticks[at + 1:at + 6])
+
+    def lead_vectors(part):
+        return [t["decision"]["vectors"]["Compass"] for t in part
+                if "decision" in t and t["decision"]["module_states"]["Compass"] == "Lead"]
+    before, after = lead_vectors(ticks[:at]), lead_vectors(ticks[at + 1:])
+    assert before and after
+    assert all(5 in v.values() for v in before) and not any(5 in v.values() for v in after)
+    assert all(4 in v.values() for v in after)                   # v2 drives, to the end
+    refused = [t["reload_refused"] for t in ticks if "reload_refused" in t]
+    assert len(refused) == 2
+    assert "its checks were not clean when it was compiled (0 errors, 1 warnings)" in refused[0]
+    assert "its files do not match its manifest: step.py does not match the manifest" in refused[1]
+    assert sum("decision" in t for t in ticks[-20:]) == 20       # and the refusals cost no Stop
+    assert f"pfc: now running {version_id('quadruped', v2)}" in err and err.count("pfc: not switching:") == 2
+
+
+def test_deploy_lists_rolls_back_and_asks_for_a_reload_locally_and_over_ssh(package, tmp_path, sshd):
+    from pfc.runtime.drivers import version_id
+    v1 = version_id("quadruped", json.loads((package / "manifest.json").read_text()))
+    v2_pkg, v2m = variant(tmp_path, "v2", LEAD, LEAD.replace("within 45: 5", "within 45: 4"))
+    v2 = version_id("quadruped", v2m)
+    port, key = sshd
+    user = os.environ.get("USER") or "root"
+    ssh = ["--port", str(port), "--identity", str(key), "--ssh-option", "StrictHostKeyChecking=no",
+           "--ssh-option", "UserKnownHostsFile=/dev/null", "--ssh-option", "BatchMode=yes",
+           "--ssh-option", "LogLevel=ERROR"]
+    for where, target, extra in (("local", tmp_path / "robot", []),
+                                 ("ssh", f"{user}@127.0.0.1:{tmp_path / 'remote'}", ssh)):
+        folder = pathlib_of(target)
+        assert run_pfc("deploy", str(package), "--to", str(target), *extra).returncode == 0, where
+        r = run_pfc("deploy", str(v2_pkg), "--to", str(target), "--reload", *extra)
+        assert r.returncode == 0, (where, r.stderr)
+        assert (folder / "reload").read_text() == v2 + "\n"
+        r = run_pfc("deploy", "--to", str(target), "--list", *extra)
+        assert r.returncode == 0, (where, r.stderr)
+        assert sorted(r.stdout.splitlines()) == sorted([f"{v2}  (current)", f"{v1}  (previous)"]), (where, r.stdout)
+        r = run_pfc("deploy", "--to", str(target), "--rollback", "--reload", *extra)
+        assert r.returncode == 0, (where, r.stderr)
+        assert os.readlink(folder / "current") == f"versions/{v1}" and os.readlink(folder / "previous") == f"versions/{v2}"
+        assert (folder / "reload").read_text() == v1 + "\n" and live_decision(folder) == "GoForward"
+    r = run_pfc("deploy", "--to", str(tmp_path / "nothing"), "--rollback")
+    assert r.returncode == 1 and "no previous version to roll back to" in r.stderr
+    r = run_pfc("deploy", str(package), "--to", str(tmp_path / "robot"), "--list")
+    assert r.returncode == 2 and "--list takes no PACKAGE" in r.stderr
+
+
+def pathlib_of(target):
+    import pathlib
+    return pathlib.Path(str(target).split(":", 1)[1] if "@" in str(target) else target)

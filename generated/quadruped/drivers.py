@@ -145,7 +145,11 @@ CALIBRATION_KEYS = {"distance": ("a", "b", "c"), "compass": ("scale",)}
 def load_profile(path: str, tables=None) -> dict:
     """A hardware profile, as `pfc hardware --spec` validates it (without its line numbers),
     against the package's `tables` when given: every sensor in the frame once, each calibrated."""
-    profile = load_document(path)
+    return check_profile(load_document(path), tables)
+
+
+def check_profile(profile, tables=None) -> dict:
+    """The profile, when it is one the run loop can drive with `tables`; ValueError saying why not."""
     if not isinstance(profile, dict):
         raise ValueError("a hardware profile is a mapping")
     for key in ("sensors", "motors"):
@@ -202,6 +206,103 @@ def serial_ports() -> str:
     except Exception as e:               # listing is a courtesy: never a second failure
         return f"the serial ports could not be listed ({e})"
     return "serial ports found: " + ", ".join(found) if found else "pyserial finds no serial port on this machine"
+
+
+# ---------------------------------------------------------------- versions and hot reload
+
+MANIFEST = "manifest.json"
+RELOAD = "reload"          # TARGET/reload names the version a loop started with --reload-from should run
+
+
+def version_id(package: str, manifest: dict) -> str:
+    """The folder name a deploy gives a version: the package and its spec's hash."""
+    return f"{package}-{manifest['spec_sha256'][:12]}"
+
+
+def file_problems(folder: str, manifest: dict) -> list[str]:
+    """How the package's files differ from its manifest: missing, changed, or not in it."""
+    import hashlib
+    problems = []
+    for name, digest in sorted(manifest["files"].items()):
+        path = os.path.join(folder, name)
+        if not os.path.isfile(path):
+            problems.append(f"{name} is missing")
+            continue
+        try:
+            if hashlib.sha256(read_file(path)).hexdigest() != digest:
+                problems.append(f"{name} does not match the manifest (edited after compiling?)")
+        except OSError as e:
+            problems.append(f"{name} cannot be read: {e.strerror or e}")
+    extra = sorted(set(os.listdir(folder)) - set(manifest["files"]) - {MANIFEST, "__pycache__"})
+    return problems + [f"{name} is not in the manifest" for name in extra]
+
+
+class ReloadRefused(Exception):
+    """Why a version named in TARGET/reload was not switched to; the running one drives on."""
+
+
+class Reloader:
+    """Hot reload, proved first: `pfc deploy --reload` names a new version in TARGET/reload; at
+    a tick boundary the loop switches to it only when its files match its manifest, its checks
+    were clean when it was compiled (the manifest's `checks`), and the running profile fits its
+    sensors. The run loop's own code (this file) is not replaced: a new controller is."""
+
+    def __init__(self, root: str, package_dir: str, mission, profile: dict, arbiter: str | None = None):
+        self.root, self.mission, self.profile, self.arbiter = root, mission, profile, arbiter
+        self.package = os.path.basename(os.path.normpath(package_dir))
+        with open(os.path.join(package_dir, MANIFEST), encoding="utf-8") as f:
+            self.version = version_id(self.package, json.load(f))
+        self.seen = None                  # the reload file as last read: (inode, mtime, size)
+        self.refused = None               # the version last refused, said once
+
+    def poll(self):
+        """(controller, tables, version) to switch to now, or None. Raises ReloadRefused."""
+        try:
+            st = os.stat(os.path.join(self.root, RELOAD))
+        except OSError:
+            return None
+        key = (st.st_ino, st.st_mtime_ns, st.st_size)
+        if key == self.seen:
+            return None
+        self.seen = key
+        try:
+            wanted = read_file(os.path.join(self.root, RELOAD), 200).decode("utf-8").strip()
+        except (OSError, UnicodeDecodeError) as e:
+            raise ReloadRefused(f"{RELOAD}: {e}") from None
+        if wanted == self.version:
+            return None
+        return self.load(wanted)
+
+    def load(self, vid: str):
+        import importlib.util
+        if not vid or "/" in vid or vid.startswith(".") or not vid.startswith(self.package + "-"):
+            raise ReloadRefused(f"{vid[:60]!r} is not a version of {self.package}")
+        folder = os.path.join(self.root, "versions", vid, self.package)
+        try:
+            manifest = json.loads(read_file(os.path.join(folder, MANIFEST)))
+            problems = file_problems(folder, manifest)
+        except (OSError, ValueError, KeyError, TypeError, AttributeError) as e:
+            raise ReloadRefused(f"{vid}: no manifest it can be checked against ({e})") from None
+        if problems:
+            raise ReloadRefused(f"{vid}: its files do not match its manifest: " + "; ".join(problems))
+        checks = manifest.get("checks")
+        if not isinstance(checks, dict) or checks.get("clean") is not True:
+            said = f"{checks.get('errors')} errors, {checks.get('warnings')} warnings" if isinstance(checks, dict) \
+                else "no outcome recorded"
+            raise ReloadRefused(f"{vid}: its checks were not clean when it was compiled ({said})")
+        name = "_pfc_reload_" + "".join(c if c.isalnum() else "_" for c in vid)
+        try:
+            spec = importlib.util.spec_from_file_location(name, os.path.join(folder, "__init__.py"),
+                                                          submodule_search_locations=[folder])
+            module = importlib.util.module_from_spec(spec)
+            sys.modules[name] = module
+            spec.loader.exec_module(module)
+            check_profile(self.profile, module.tables)
+            controller = module.Controller(self.mission, self.arbiter)
+        except Exception as e:            # whatever the new version does wrong, the old one drives on
+            sys.modules.pop(name, None)
+            raise ReloadRefused(f"{vid}: it does not load here: {str(e)[:200]}") from None
+        return controller, module.tables, vid
 
 
 class Link:
@@ -454,13 +555,15 @@ def telemetry_address(url: str) -> tuple[str, int]:
 
 class RunLoop:
     def __init__(self, controller, tables, profile, log=None, verbose=False, clock=time.monotonic,
-                 report=None, telemetry: Telemetry | None = None):
+                 report=None, telemetry: Telemetry | None = None, reloader: Reloader | None = None):
         self.ctl, self.t, self.profile = controller, tables, profile
         self.period = profile.get("period_ms", tables.PERIOD_MS) / 1000.0
         self.deadline = profile.get("watchdog_ms", min(3 * self.period * 1000, WATCHDOG_MAX_MS)) / 1000.0
         self.log, self.verbose, self.clock = log, verbose, clock
         self.telemetry = telemetry
         self.ticks_sent = 0
+        self.reloader = reloader
+        self.report = report
         self.latest = None                # (receive time, readings)
         self.rejected = 0                 # frames that arrived intact but were not valid readings
         self.refused = None               # why the newest such frame was refused, until the next valid one
@@ -494,8 +597,19 @@ class RunLoop:
         latest = self.latest
         if latest is not None:
             entry["frame_age_s"] = round(now - latest[0], 3)   # since the last valid sensor frame
+        swap = self._reload(entry)
         lost = self.sensors.lost + self.motors.lost
-        if lost > self.lost_seen:                          # a port went away: stop, if we still can
+        if swap is not None:                               # a new version, proved: Stop this one tick
+            self.command(STOP, self.ctl.strides)
+            self.stops += 1
+            old, (new, tables, vid) = self.ctl, swap
+            if list(new.route) == list(old.route):
+                new.leg, new.complete = old.leg, old.complete   # the mission goes on where it was
+            self.ctl, self.t = new, tables
+            entry.update(reloaded={"from": self.reloader.version, "to": vid}, behavior=STOP)
+            self.reloader.version = vid
+            self._say(f"pfc: now running {vid}")
+        elif lost > self.lost_seen:                        # a port went away: stop, if we still can
             self.lost_seen = lost
             self.latest = None                             # and nothing but Stop until a fresh frame
             self.command(STOP, self.ctl.strides)
@@ -535,6 +649,23 @@ class RunLoop:
                 self.telemetry.send(self.log_header())     # once a second: a monitor may start late
             self.telemetry.send(entry)
         return entry
+
+    def _reload(self, entry):
+        if self.reloader is None:
+            return None
+        try:
+            return self.reloader.poll()
+        except ReloadRefused as e:
+            entry["reload_refused"] = str(e)
+            self._say(f"pfc: not switching: {e}; the running version drives on")
+            return None
+
+    def _say(self, message: str) -> None:
+        if self.report is not None:
+            try:
+                self.report(message)
+            except Exception:
+                pass
 
     def write_log(self, entry) -> None:
         """One whole JSON line, or none. Driving matters more than logging: a log that cannot be

@@ -30,6 +30,9 @@ def main(argv=None):
     parser.add_argument("--telemetry", metavar="udp://HOST:PORT", action="append",
                         help="with --hardware: send each tick to `pfc monitor` on HOST (never waits for it); "
                              "give it again for more monitors")
+    parser.add_argument("--reload-from", metavar="TARGET",
+                        help="with --hardware: switch, at a tick, to the version `pfc deploy --reload` names in "
+                             "TARGET/reload, once its manifest verifies and its checks were clean")
     parser.add_argument("--check-ports", action="store_true",
                         help="with --hardware: open each port of the profile, say how it went, and exit 0 if all opened")
     args = parser.parse_args(argv)
@@ -49,7 +52,8 @@ def main(argv=None):
     if args.hardware:
         return run_hardware(ctl, args)
     given = [flag for flag, value in (("--check-ports", args.check_ports), ("--telemetry", args.telemetry),
-                                      ("--sensors-port", args.sensors_port), ("--motors-port", args.motors_port)) if value]
+                                      ("--sensors-port", args.sensors_port), ("--motors-port", args.motors_port),
+                                      ("--reload-from", args.reload_from)) if value]
     if given:
         parser.error(f"{given[0]} needs --hardware PROFILE")
     for line in _lines(sys.stdin.buffer):
@@ -112,7 +116,17 @@ def run_hardware(ctl, args):
 
     def report(message):         # a port that will not open: said at each attempt, on its own line
         print(("\n" if args.verbose else "") + message, file=sys.stderr, flush=True)
-    loop = RunLoop(ctl, tables, profile, log, args.verbose, report=report, telemetry=telemetry)
+    reloader = None
+    if args.reload_from:
+        import os
+        from .drivers import Reloader
+        if not os.path.isdir(args.reload_from):
+            print(f"python -m wheeled: error: --reload-from {args.reload_from}: no such folder", file=sys.stderr)
+            return 2
+        mission = {"route": list(ctl.route), "bearings": dict(ctl.bearings)} if ctl.route else None
+        reloader = Reloader(args.reload_from, os.path.dirname(os.path.abspath(__file__)), mission, profile,
+                            ctl.arbiter)
+    loop = RunLoop(ctl, tables, profile, log, args.verbose, report=report, telemetry=telemetry, reloader=reloader)
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: loop.quit.set())
     try:
