@@ -253,7 +253,6 @@ class Reloader:
         with open(os.path.join(package_dir, MANIFEST), encoding="utf-8") as f:
             self.version = version_id(self.package, json.load(f))
         self.seen = None                  # the reload file as last read: (inode, mtime, size)
-        self.refused = None               # the version last refused, said once
 
     def poll(self):
         """(controller, tables, version) to switch to now, or None. Raises ReloadRefused."""
@@ -303,6 +302,16 @@ class Reloader:
             sys.modules.pop(name, None)
             raise ReloadRefused(f"{vid}: it does not load here: {str(e)[:200]}") from None
         return controller, module.tables, vid
+
+
+def tell(report, message: str) -> None:
+    """Say `message` through `report` (stderr, in the package), if there is one; a report that
+    fails (a closed stderr) must not end a link or a tick."""
+    if report is not None:
+        try:
+            report(message)
+        except Exception:
+            pass
 
 
 class Link:
@@ -381,11 +390,7 @@ class Link:
                     self.faults += 1
 
     def _say(self, message: str) -> None:
-        if self.report is not None:
-            try:
-                self.report(message)
-            except Exception:            # a closed stderr must not end the link
-                pass
+        tell(self.report, message)
 
     def _drop(self, port):
         """Close `port` and count one loss, unless it was dropped already (by the other thread)."""
@@ -661,11 +666,7 @@ class RunLoop:
             return None
 
     def _say(self, message: str) -> None:
-        if self.report is not None:
-            try:
-                self.report(message)
-            except Exception:
-                pass
+        tell(self.report, message)
 
     def write_log(self, entry) -> None:
         """One whole JSON line, or none. Driving matters more than logging: a log that cannot be

@@ -148,9 +148,11 @@ def _readings(r, where="readings") -> dict:
     """Readings as the run loop and the simulator log them: numbers, or lists of numbers, of
     None, of receiver frames ({beam, id}) and of lists of those."""
     def value(v, at, depth):
-        if v is None or isinstance(v, str) and _text(v, at):
+        if v is None:
             return
-        if isinstance(v, dict):
+        if isinstance(v, str):
+            _text(v, at)
+        elif isinstance(v, dict) and depth < 3:
             for key, x in v.items():
                 value(x, f"{at}.{key}", depth + 1)
         elif isinstance(v, list) and depth < 3:
