@@ -85,7 +85,8 @@ def check(specs, strict):
 @click.option("--check", "check_only", is_flag=True,
               help="Change nothing; exit 1 if a file is not in canonical form.")
 def fmt(files, check_only):
-    """Rewrite FILES in canonical form (comments kept)."""
+    """Rewrite FILES in canonical form (comments kept); with --check, show what would change
+    (a unified diff on stdout) and exit 1 if anything would."""
     from .diagnostics import read_text, render_all
     from .lang.parser import normalise, parse_text
     from .lang.printer import print_spec
@@ -108,6 +109,10 @@ def fmt(files, check_only):
         if canonical == text:
             continue
         if check_only:
+            import difflib
+            diff = difflib.unified_diff(text.splitlines(keepends=True), canonical.splitlines(keepends=True),
+                                        f"{path}", f"{path} (pfc fmt)")
+            click.echo("".join(line if line.endswith("\n") else line + "\n" for line in diff), nl=False)
             click.echo(f"{path}: not in canonical form (run `pfc fmt {path}`)", err=True)
             status = EXIT_INVALID
         else:

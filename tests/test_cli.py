@@ -64,9 +64,17 @@ def test_fmt_rewrites_in_place_and_is_idempotent(tmp_path):
     r = run_pfc("fmt", "--check", path)
     assert r.returncode == 1 and "not in canonical form" in r.stderr
     assert open(path).read() == messy                          # --check changes nothing
+    # and shows what would change: a unified diff whose patch gives what `pfc fmt` writes
+    lines = r.stdout.splitlines()
+    assert lines[0] == f"--- {path}" and lines[1] == f"+++ {path} (pfc fmt)"
+    assert "-potential   -10..10  # range" in lines and "+    potential -10 .. 10    # range" in lines
     assert run_pfc("fmt", path).returncode == 0
     once = open(path).read()
     assert "    potential -10 .. 10    # range\n" in once and "F GO, B -10" in once
+    patched = tmp_path / "patched.pf"
+    patched.write_text(messy)
+    done = subprocess.run(["patch", "-s", str(patched)], input=r.stdout, capture_output=True, text=True)
+    assert done.returncode == 0 and patched.read_text() == once, done.stderr
     assert run_pfc("fmt", path).stdout == ""                   # nothing left to change
     assert open(path).read() == once
     assert run_pfc("fmt", "--check", path).returncode == 0
