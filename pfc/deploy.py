@@ -148,7 +148,12 @@ def versions_local(root: str) -> list[str]:
         raise DeployError(f"{root}: nothing is deployed here (no versions/)")
     found = sorted((v for v in os.listdir(folder) if not v.startswith(".")),
                    key=lambda v: -os.stat(os.path.join(folder, v)).st_mtime_ns)
-    return [v + "".join(f"  ({k})" for k, x in names.items() if x == v) for v in found]
+    return _marked(found, names)
+
+
+def _marked(versions: list[str], names: dict) -> list[str]:
+    """Each version, followed by the links (current, previous) that name it."""
+    return [v + "".join(f"  ({k})" for k, x in names.items() if x == v) for v in versions]
 
 
 def rollback_local(root: str, reload: bool = False) -> list[str]:
@@ -225,7 +230,7 @@ def versions_ssh(host, root: str, options=()) -> list[str]:
     current, _, rest = done.stdout.partition("\n\n")
     previous, _, listing = rest.partition("\n\n")
     names = {"current": os.path.basename(current.strip()), "previous": os.path.basename(previous.strip())}
-    return [v + "".join(f"  ({k})" for k, x in names.items() if x == v) for v in listing.split() if v]
+    return _marked(listing.split(), names)
 
 
 def rollback_ssh(host, root: str, options=(), reload: bool = False) -> list[str]:

@@ -533,10 +533,11 @@ class Telemetry:
     def send(self, entry: dict) -> None:
         self.seq += 1
         data = json.dumps(dict(entry, seq=self.seq), sort_keys=True, default=_plain).encode()
+        if len(data) > TELEMETRY_MAX:    # too large for a datagram
+            self.dropped += len(self.destinations)
+            return
         for destination in self.destinations:
             try:
-                if len(data) > TELEMETRY_MAX:
-                    raise OSError("too large for a datagram")
                 self.sock.sendto(data, destination)
             except OSError:              # never the control loop's problem
                 self.dropped += 1

@@ -180,6 +180,9 @@ class Emulator:
 
     # ------------------------------------------------------------ the loop
     def step(self, now: float):
+        """One control period at `now`, seconds since the start."""
+        if self.reopen_at is not None and now >= self.reopen_at and not self.reopened:
+            self.reopen()
         sim = self.sim
         near = sim.nearby()
         unplug = self.faulty(now) == "unplug"
@@ -210,8 +213,6 @@ class Emulator:
             now = time.monotonic() - start
             if now >= max_time or (until_arrival and self.arrived()):
                 break
-            if self.reopen_at is not None and now >= self.reopen_at and not self.reopened:
-                self.reopen()
             self.step(now)
             next_at += self.period
             time.sleep(max(0.0, next_at - time.monotonic()))

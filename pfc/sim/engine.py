@@ -353,12 +353,19 @@ class Simulation:
                 self.t.MODES[self.t.INITIAL_MODE], "seed": self.seed, "arbiter": self.arbiter,
                 "blocked_ticks": self.blocked_ticks, "outcome": self.outcome}
 
-    def trace_line(self, readings, d) -> str:
-        return json.dumps({"tick": self.ticks, "time_s": round(self.ticks * self.period, 3),
-                           "x": round(self.x, 2), "y": round(self.y, 2), "heading": round(self.heading, 2),
-                           "readings": readings, "decision": d.to_dict(), "collisions": self.collisions,
-                           "blocked_ticks": self.blocked_ticks},
-                          sort_keys=True)
+    def trace_line(self, readings, decision: dict | None, tick: int | None = None, period: float | None = None,
+                   behavior: str | None = None) -> str:
+        """One tick of a trace (`pfc.sim.trace` reads it back). `tick`, `period` and `behavior`
+        are for `pfc emulate --run`: its ticks and period are the emulator's (the hardware
+        profile's), and its package may send Stop without a decision (`decision` None)."""
+        tick = self.ticks if tick is None else tick
+        line = {"tick": tick, "time_s": round(tick * (period or self.period), 3),
+                "x": round(self.x, 2), "y": round(self.y, 2), "heading": round(self.heading, 2),
+                "readings": readings, "decision": decision, "collisions": self.collisions,
+                "blocked_ticks": self.blocked_ticks}
+        if behavior is not None:
+            line["behavior"] = behavior
+        return json.dumps(line, sort_keys=True)
 
 
 def trace_header(sim: Simulation) -> str:
@@ -381,5 +388,5 @@ def run(package, world: World, seed: int = 0, arbiter: str | None = None, max_ti
     while sim.ticks < limit and not sim.done:
         readings, d = sim.step()
         if trace is not None:
-            trace.write(sim.trace_line(readings, d) + "\n")
+            trace.write(sim.trace_line(readings, d.to_dict()) + "\n")
     return sim.metrics(), sim.trail

@@ -87,8 +87,6 @@ class HilSource:
         if now < self.next_at:
             return None
         emu, sim = self.emu, self.emu.sim
-        if emu.reopen_at is not None and now - self.start >= emu.reopen_at and not emu.reopened:
-            emu.reopen()
         emu.step(now - self.start)
         self.next_at = max(self.next_at + self.period, now)
         told = self.telemetry.frame
@@ -98,11 +96,7 @@ class HilSource:
                            sim.collisions, sim.blocked_ticks, readings=emu.readings,
                            link=told.link if told is not None else None, behavior=behavior)
         if self.trace is not None:
-            self.trace.write(json.dumps({"tick": emu.ticks, "time_s": self.frame.time_s, "x": round(sim.x, 2),
-                                         "y": round(sim.y, 2), "heading": round(sim.heading, 2),
-                                         "readings": emu.readings, "decision": decision, "behavior": behavior,
-                                         "collisions": sim.collisions, "blocked_ticks": sim.blocked_ticks},
-                                        sort_keys=True) + "\n")
+            self.trace.write(sim.trace_line(emu.readings, decision, emu.ticks, self.period, behavior) + "\n")
         return self.frame
 
     def end(self, why: str) -> None:

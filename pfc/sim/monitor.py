@@ -63,9 +63,7 @@ class LiveSource:
         while True:
             try:
                 data = self.sock.recv(65536)
-            except (BlockingIOError, InterruptedError):
-                return fresh
-            except OSError:
+            except OSError:              # nothing waiting (BlockingIOError), or the socket closed
                 return fresh
             self.received += 1
             self.last_at = self.clock()

@@ -63,7 +63,7 @@ class SimSource:
             return None
         readings, d = self.sim.step()
         if self.trace is not None:
-            self.trace.write(self.sim.trace_line(readings, d) + "\n")
+            self.trace.write(self.sim.trace_line(readings, d.to_dict()) + "\n")
         s = self.sim
         self.frame = Frame(s.ticks, s.ticks * s.period, s.x, s.y, s.heading, d.to_dict(), s.collisions,
                            s.blocked_ticks)
