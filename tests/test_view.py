@@ -75,13 +75,71 @@ def test_live_view_pause_step_resize_and_quit(tmp_path):
         term.wait_for(r"tick \d+.*\n(.*\n)*.*mode")
         term.keys("q")
         screen = term.wait_for("EXIT=0")
-        assert "did not reach the goal" in screen or "reached the goal" in screen
+        assert "t-junction: stopped by the user after" in screen
         lines = trace.read_text().splitlines()
         assert json.loads(lines[0])["pfc_trace"] == 1
         assert len(lines) - 1 == before + 2 and json.loads(lines[-1])["tick"] == before + 2
         assert "paused" in paused
     finally:
         term.close()
+
+
+LEVEL = {"d": (0, 15), "n": (15, 30), "m": (30, 50), "f": (50, 10 ** 9)}    # specs/quadruped.pf's dist levels
+
+
+def test_the_view_explains_itself_readings_levels_legend_and_the_whole_world(tmp_path):
+    """t_junction at 120 x 40 once lost its right wall (the world's far edge fell one column
+    beyond the map); the panel shows each reading with its level, the sum row and a legend."""
+    cmd = " ".join(pfc_command()) + " sim specs/quadruped.pf --world specs/worlds/t_junction.yaml"
+    term = Terminal("pfc-explained", cmd + "; echo EXIT=$?; sleep 30", cols=120, rows=40)
+    try:
+        term.wait_for(r"tick \d+")
+        term.keys("Space")
+        screen = term.wait_for("paused")
+        lines = screen.splitlines()
+        walls = [i for i, line in enumerate(lines) if line.startswith("#" * 20)]
+        top, bottom = walls[0], walls[-1]
+        right = len(lines[top].split(" ")[0]) - 1          # the top wall's last column
+        assert bottom - top > 20 and right > 40
+        for i in range(top, bottom + 1):
+            assert lines[i][right] == "#", (i, lines[i])
+        for text in ("map: # wall  ▒ obstacle  . trail  ↑ the robot", "3 landmark 3,  · its wide beam,  o its short",
+                     "⊕ the sum of the vectors", "d danger  n near  m mid  f far"):
+            assert text in screen, text
+        row = re.search(r"dist((?: +\d+[dnmf]){8})", screen)
+        assert row, screen
+        for value, level in re.findall(r"(\d+)([dnmf])", row.group(1)):
+            lo, hi = LEVEL[level]
+            assert lo <= int(value) < hi + 1, (value, level)     # shown rounded: 14.6 reads "15d"
+        sums = re.search(r"⊕((?: +-?\d+){8})", screen)
+        assert sums and re.search(r"Avoid +\w+((?: +-?\d+){8})", screen)
+        coloured = term_escapes(term)
+        negative = re.search(r"\x1b\[[0-9;]*31m *(-\d+)", coloured)
+        assert negative and int(negative.group(1)) < 0                # forbidden directions in red
+        assert re.search(r"\x1b\[[0-9;]*7m[^\n]*? +F\b", coloured)     # the chosen column highlighted
+        term.keys("q")
+        screen = term.wait_for("EXIT=0")
+        assert "stopped by the user" in screen and "did not reach" not in screen
+    finally:
+        term.close()
+
+
+def test_no_color_leaves_the_view_without_colour_but_keeps_the_highlight():
+    cmd = "NO_COLOR=1 " + " ".join(pfc_command()) + " sim specs/quadruped.pf --world specs/worlds/t_junction.yaml"
+    term = Terminal("pfc-nocolor", cmd + "; sleep 30", cols=120, rows=40)
+    try:
+        term.wait_for(r"tick \d+")
+        term.keys("Space")
+        term.wait_for("paused")
+        coloured = term_escapes(term)
+        assert not re.search(r"\x1b\[[0-9;]*3[123]m", coloured)     # no red, yellow or green
+        assert re.search(r"\x1b\[[0-9;]*7m *F\b", coloured)
+    finally:
+        term.close()
+
+
+def term_escapes(term) -> str:
+    return subprocess.run(["tmux", "capture-pane", "-e", "-p", "-t", term.name], capture_output=True, text=True).stdout
 
 
 def test_replay_plays_a_trace_back(tmp_path):
@@ -96,6 +154,7 @@ def test_replay_plays_a_trace_back(tmp_path):
         term.keys("+")
         screen = term.wait_for("finished", timeout=30)
         assert "tick 100" in screen and "pfc replay" in screen
+        assert re.search(r"dist(?: +\d+[dnmf]){8}", screen) and "d danger  n near  m mid  f far" in screen
         term.keys("q")
     finally:
         term.close()

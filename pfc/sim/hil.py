@@ -19,6 +19,7 @@ import sys
 import tempfile
 import time
 
+from ..runtime.tick import distance_levels
 from .monitor import LiveSource
 from .view import Frame
 
@@ -34,6 +35,7 @@ class HilSource:
         self.world, self.period = emulator.sim.world, emulator.period
         self.trail = emulator.sim.trail
         self.directions = list(emulator.t.DIRECTIONS)
+        self.levels = distance_levels(emulator.t)
         self.telemetry = LiveSource(("127.0.0.1", 0))
         self.folder = tempfile.mkdtemp(prefix="pfc-hil-")
         mission = os.path.join(self.folder, "mission.json")

@@ -47,6 +47,7 @@ class LiveSource:
         self.last_at = None              # when the newest datagram came, on this machine's clock
         self.period = 0.2
         self.directions = None
+        self.levels = {}
         self.trail = []
         self.done = False
 
@@ -75,7 +76,7 @@ class LiveSource:
                 if "pfc_log" in value:
                     check_log_header(value)
                     self.header, self.period = value, value["period_s"]
-                    self.directions = value.get("directions")
+                    self.directions, self.levels = value.get("directions"), value.get("levels", {})
                 else:
                     frame = log_frame(value, self.start, (self.frames[-1].tick + 1) if self.frames else 1)
                     self.start = value["t"] if self.start is None else self.start

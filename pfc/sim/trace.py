@@ -108,6 +108,7 @@ def _header(h: dict) -> None:
         _number(lm["wide_radius"], f"{where}.wide_radius", positive=True)
         _number(lm["short_radius"], f"{where}.short_radius", positive=True)
     _directions(h)
+    _levels(h)
     if "footprint" in h:
         for i, x in enumerate(_list(h["footprint"], "footprint", 2)):
             _number(x, f"footprint[{i}]", positive=True)
@@ -184,6 +185,21 @@ def _directions(h: dict) -> None:
             _text(n, f"directions[{i}]")
 
 
+def _levels(h: dict) -> None:
+    """Each distance sensor's thresholds and level names, for the view's readings (optional)."""
+    for name, lv in _dict(h.get("levels", {}), "levels").items():
+        where = f"levels.{name}"
+        _dict(lv, where, ("thresholds", "names"))
+        thresholds, names = _list(lv["thresholds"], f"{where}.thresholds"), _list(lv["names"], f"{where}.names")
+        for i, x in enumerate(thresholds):
+            _number(x, f"{where}.thresholds[{i}]")
+        for i, n in enumerate(names):
+            _text(n, f"{where}.names[{i}]")
+        if len(names) != len(thresholds) + 1:
+            raise BadLine(f"`{where}` has {len(thresholds)} thresholds, so {len(thresholds) + 1} names, "
+                          f"not {len(names)}")
+
+
 def check_log_header(h: dict) -> None:
     _dict(h, "", ("pfc_log", "robot", "period_s", "ports", "sensors"))
     if h["pfc_log"] != 1:
@@ -194,6 +210,7 @@ def check_log_header(h: dict) -> None:
     for name, port in _dict(h["ports"], "ports").items():
         _text(port, f"ports.{name}")
     _directions(h)
+    _levels(h)
     for i, s in enumerate(_list(h["sensors"], "sensors")):
         _list(s, f"sensors[{i}]", 3)
         _text(s[0], f"sensors[{i}][0]")

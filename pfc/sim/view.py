@@ -1,10 +1,12 @@
 """The live terminal view of `pfc sim` and `pfc replay` (curses, from the standard library).
 
 The map (walls, obstacles, landmarks with their beams, the robot and its trail) fills the
-left; the panel on the right shows the mode, each module's state and vector, F, the chosen
-direction and command, the strides and the time. Keys: space pauses, n steps once while
-paused, + and - change the speed, q quits. It redraws on resize and says when the terminal
-is too small instead of drawing garbage.
+left; the panel on the right shows the mode, each module's state and vector, their sum F
+(forbidden directions in red, the chosen one highlighted), the command, the strides, every
+sensor's readings with the level the controller saw, and a legend of the map's marks. Keys:
+space pauses, n steps once while paused, + and - change the speed, q quits. It redraws on
+resize and says when the terminal is too small instead of drawing garbage. Colour follows the
+terminal and NO_COLOR (https://no-color.org): without it, highlighting is reverse video.
 """
 
 from __future__ import annotations
@@ -12,15 +14,21 @@ from __future__ import annotations
 import bisect
 import curses
 import math
+import os
 import time
 from dataclasses import dataclass
 
+from ..runtime.tick import distance_levels
 from .geometry import inside
 
 PANEL = 52                 # columns of the side panel
 MIN_COLS, MIN_ROWS = 80, 18
 SPEEDS = (0.25, 0.5, 1.0, 2.0, 4.0, 8.0, 32.0, 0.0)   # x real time; 0: as fast as it goes
 ARROWS = "↑↗→↘↓↙←↖"
+LEGEND = ("map: # wall  ▒ obstacle  . trail  ↑ the robot",
+          "     3 landmark 3,  · its wide beam,  o its short",
+          "⊕ the sum of the vectors; red < 0: forbidden")
+RED, YELLOW, GREEN = 1, 2, 3       # curses colour pairs
 
 
 @dataclass
@@ -52,7 +60,10 @@ class SimSource:
         self.period = sim.period
         self.trace = trace
         self.trail = sim.trail
+        self.directions = list(sim.t.DIRECTIONS)
+        self.levels = distance_levels(sim.t)
         self.frame = None
+        self.quit = False                  # the user pressed q: the run did not end by itself
 
     @property
     def done(self) -> bool:
@@ -66,7 +77,7 @@ class SimSource:
             self.trace.write(self.sim.trace_line(readings, d.to_dict()) + "\n")
         s = self.sim
         self.frame = Frame(s.ticks, s.ticks * s.period, s.x, s.y, s.heading, d.to_dict(), s.collisions,
-                           s.blocked_ticks)
+                           s.blocked_ticks, readings=readings)
         return self.frame
 
 
@@ -84,6 +95,7 @@ class TraceSource:
         self.start = tuple(self.world.start) if self.world is not None else None
         self.positions = [(f.x, f.y) for f in frames]
         self.directions = header.get("directions")
+        self.levels = header.get("levels", {})
 
     @property
     def frame(self) -> Frame | None:
@@ -131,6 +143,7 @@ class View:
         self.static = None
         self.size = None
         self.prompt = None                 # the text typed after `g`, while it is typed
+        self.colour = False
 
     # ------------------------------------------------------------ layout
     def layout(self):
@@ -144,12 +157,15 @@ class View:
         w, h = self.src.world.size
         # a character cell is about twice as tall as wide
         self.scale = max(w / self.map_cols, h / (2 * self.map_rows))
+        # the cells the world covers: its far edges (x = w, y = h) fall in the last of them, not
+        # one beyond, where they would be cut off
+        self.world_cells = (max(1, math.ceil(w / self.scale)), max(1, math.ceil(h / (2 * self.scale))))
         self.static = self.rasterise()
 
     def cell(self, x: float, y: float):
-        col = int(x / self.scale)
-        row = self.map_rows - 1 - int(y / (2 * self.scale))
-        return row, col
+        (cols, rows), (w, h) = self.world_cells, self.src.world.size
+        col, up = int(x / self.scale), int(y / (2 * self.scale))
+        return self.map_rows - 1 - (min(up, rows - 1) if y <= h else up), min(col, cols - 1) if x <= w else col
 
     def rasterise(self):
         world, grid = self.src.world, {}
@@ -172,9 +188,8 @@ class View:
             steps = min(most, max(1, int(math.hypot(x1 - x0, y1 - y0) / (s / 2))))
             for i in range(steps + 1):
                 grid[self.cell(x0 + (x1 - x0) * i / steps, y0 + (y1 - y0) * i / steps)] = "#"
-        top, right = self.cell(0, world.size[1])[0], self.cell(world.size[0], 0)[1]
-        return {k: v for k, v in grid.items()
-                if max(0, top) <= k[0] < self.map_rows and 0 <= k[1] <= min(right, self.map_cols - 1)}
+        cols, rows = self.world_cells
+        return {k: v for k, v in grid.items() if self.map_rows - rows <= k[0] < self.map_rows and 0 <= k[1] < cols}
 
     # ------------------------------------------------------------ drawing
     def put(self, row, col, text, attr=0):
@@ -236,6 +251,7 @@ class View:
             self.put(2 + i, 0, row[:self.map_cols], curses.A_BOLD if f is self.src.frame else 0)
 
     def panel(self, col):
+        """The side panel: lines of text, or of (text, attribute) pieces where one is highlighted."""
         f = self.src.frame
         lines = [f"time {f.time_s:7.1f} s   tick {f.tick}" if f else "time     0.0 s"]
         if f is not None and f.decision is None:
@@ -243,25 +259,26 @@ class View:
         if f is not None and f.decision is not None:
             d = f.decision
             lines += [f"mode      {d['mode']}", f"arbiter   {d['arbiter']}" + (f" ({d['decider']})" if d.get("decider") else ""),
-                      f"direction {d['direction'] or '-'}", f"command   {d['behavior']}",
+                      f"direction {d['direction'] or '- (every direction forbidden)'}", f"command   {d['behavior']}",
                       f"strides   L {d['strides'][0]}  R {d['strides'][1]}"]
             if f.x is not None:
                 lines.append(f"collisions {f.collisions}  blocked {f.blocked_ticks}")
             lines.append("")
             order = getattr(self.src, "directions", None) or []      # the spec's order, where known
             names = [n for n in order if n in d["potentials"]] + [n for n in d["potentials"] if n not in order]
-            lines.append("module   state   " + " ".join(n.rjust(3) for n in names))
+            chosen = self.attr(GREEN, 0) | curses.A_REVERSE
+            lines.append([("module   state   ", 0)] + [(f" {n:>3}", chosen if n == d["direction"] else 0) for n in names])
             for module, state in d["module_states"].items():
                 vec = d["vectors"].get(module)
                 values = " ".join(f"{vec[n]:3d}" for n in names) if vec else "  (off)"
-                lines.append(f"{module[:8]:8} {state[:7]:7} {values}")
-            lines.append("F" + " " * 16 + " ".join(f"{d['potentials'][n]:3d}" for n in names))
+                lines.append(f"{module[:8]:8} {state[:7]:7}  {values}")
+            lines.append([("⊕" + " " * 16, 0)] + [(f" {d['potentials'][n]:3d}", chosen if n == d["direction"] else
+                                                   self.attr(RED, 0) if d["potentials"][n] < 0 else 0) for n in names])
             for e in d["events"]:
                 lines.append(f"event {e['event']} from {e['source']}" + (f" id {e['id']}" if e["id"] is not None else ""))
         if f is not None and f.readings:
             lines.append("")
-            for name, value in f.readings.items():
-                lines.append(f"{name[:8]:8} {_reading(value)}")
+            lines += self.readings(f.readings)
         if f is not None and f.link is not None:
             c = f.link["counters"]
             s = c.get("sensors", {})
@@ -275,12 +292,65 @@ class View:
                 lines.append(f"      last frame {f.link['frame_age_s']:.2f} s old")
             for name, why in f.link.get("port_problems", {}).items():
                 lines.append(f"port  {why}")
-        for i, text in enumerate(lines):
-            self.put(1 + i, col, text[:PANEL - 1])
+        if self.src.world is not None:
+            lines += [""] + list(LEGEND)
+        for i, line in enumerate(lines):
+            at = col
+            for text, attr in ([(line, 0)] if isinstance(line, str) else line):
+                text = text[:max(0, col + PANEL - 1 - at)]
+                self.put(1 + i, at, text, attr)
+                at += len(text)
+
+    def readings(self, readings: dict) -> list:
+        """Each sensor's readings; a distance's with the initial of its level, the nearest two
+        levels coloured, then what the initials stand for."""
+        levels = getattr(self.src, "levels", None) or {}
+        lines, keys = [], []
+        for name, value in readings.items():
+            lv = levels.get(name)
+            if lv is None or not isinstance(value, list):
+                lines.append(f"{name[:8]:8} {_reading(value)}")
+                continue
+            short = _initials(lv["names"])
+            pieces, width = [(f"{name[:8]:8}", 0)], 8
+            for v in value:
+                if not isinstance(v, (int, float)) or isinstance(v, bool):
+                    text, attr = f" {_reading(v)}", 0
+                else:
+                    level = bisect.bisect_right(lv["thresholds"], v)
+                    text = f" {v:.0f}{short[level]}"
+                    attr = self.attr(RED, curses.A_BOLD) if level == 0 else self.attr(YELLOW, 0) if level == 1 else 0
+                if width + len(text) > PANEL - 1:         # more elements than a line holds
+                    lines.append(pieces)
+                    pieces, width = [(" " * 8, 0)], 8
+                pieces.append((text, attr))
+                width += len(text)
+            lines.append(pieces)
+            keys.append("  ".join(f"{a} {n}" for a, n in zip(short, lv["names"])))
+        for key in dict.fromkeys(keys):
+            lines.append(f"{'':8} {key}")
+        return lines
+
+    def attr(self, pair: int, otherwise: int) -> int:
+        """A colour pair's attribute on a colour terminal; `otherwise` without colour."""
+        return curses.color_pair(pair) | (curses.A_BOLD if pair != YELLOW else 0) if self.colour else otherwise
+
+    def start_colour(self) -> None:
+        if os.environ.get("NO_COLOR") or not curses.has_colors():
+            return
+        try:
+            curses.start_color()
+            curses.use_default_colors()
+            for pair, colour in ((RED, curses.COLOR_RED), (YELLOW, curses.COLOR_YELLOW), (GREEN, curses.COLOR_GREEN)):
+                curses.init_pair(pair, colour, -1)
+        except curses.error:
+            return
+        self.colour = True
 
     # ------------------------------------------------------------ the loop
     def run(self):
         curses.curs_set(0)
+        self.start_colour()
         self.scr.nodelay(True)
         self.layout()
         last = time.monotonic()
@@ -290,6 +360,7 @@ class View:
                 self.type_prompt(key)
                 key = -1
             if key in (ord("q"), ord("Q"), 27):
+                self.src.quit = not self.src.done      # stopped by the user, not at its end
                 return
             if hasattr(self.src, "seek") and key in (ord("b"), ord("B"), ord("["), ord("]"), ord("g"), ord("G")):
                 self.paused = True             # looking back: hold the frame in view
@@ -372,6 +443,15 @@ def _reading(value, top=True) -> str:
     if isinstance(value, float):
         return f"{value:.0f}"
     return str(value)
+
+
+def _initials(names) -> list[str]:
+    """The shortest prefixes that tell a sensor's level names apart (danger near mid far: d n m f)."""
+    for k in range(1, max(map(len, names), default=1) + 1):
+        short = [n[:k] for n in names]
+        if len(set(short)) == len(short):
+            return short
+    return list(names)
 
 
 def _stop_reason(link, short=False) -> str | None:
