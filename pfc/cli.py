@@ -33,8 +33,13 @@ def _write_output(path: str, data) -> None:
 
 
 def _load_checked(path: str, strict: bool = False):
-    """Load and check a spec; print its diagnostics. Returns (loaded, ok)."""
-    from .check import check_spec
+    """Load and check a spec; print its diagnostics. Returns (loaded, diagnostics, ok)."""
+    return _checked(path, strict)[:3]
+
+
+def _checked(path: str, strict: bool = False):
+    """As _load_checked, and what the checks established (a pfc.check.Report)."""
+    from .check import Report, check_report
     from .diagnostics import render_all
     from .lang.loader import load
 
@@ -42,51 +47,136 @@ def _load_checked(path: str, strict: bool = False):
     unreadable = [d for d in loaded.diagnostics if d.span is None]
     if unreadable and loaded.spec is None and not loaded.sources:
         _fail_usage(unreadable[0].message)
-    diagnostics = list(loaded.diagnostics)
+    diagnostics, report = list(loaded.diagnostics), Report()
     if loaded.spec is not None and not any(d.is_error for d in diagnostics):
-        diagnostics += check_spec(loaded.spec)
+        found, report = check_report(loaded.spec)
+        diagnostics += found
     if diagnostics:
         click.echo(render_all(diagnostics, loaded.sources), err=True)
     errors = sum(d.is_error or (strict and d.severity == "warning") for d in diagnostics)
-    return loaded, diagnostics, errors == 0
+    return loaded, diagnostics, errors == 0, report
+
+
+def _count(n: int, word: str) -> str:
+    """`1 mode`, `3 modes`."""
+    return f"{n:,} {word}{'s' * (n != 1)}"
+
+
+def _complete_files(*suffixes):
+    """Shell completion of paths ending in one of `suffixes` (and of folders to look in)."""
+    def complete(ctx, param, incomplete: str):
+        import os
+
+        from click.shell_completion import CompletionItem
+        folder, prefix = os.path.split(incomplete)
+        try:
+            names = sorted(os.listdir(folder or "."))
+        except OSError:
+            return []
+        files, folders = [], []
+        for name in names:
+            path = os.path.join(folder, name)
+            if not name.startswith(prefix) or name.startswith(".") and not prefix.startswith("."):
+                continue
+            if os.path.isdir(path):
+                folders.append(CompletionItem(path + os.sep))
+            elif name.endswith(suffixes):
+                files.append(CompletionItem(path))
+        # only folders: the shell's own path completion goes into them without a space after
+        return files + folders if files else [CompletionItem(incomplete, type="file")] if folders else []
+    return complete
+
+
+def _complete_modules(ctx, param, incomplete: str):
+    """Shell completion of `--module`: the modules of the spec already on the command line."""
+    from click.shell_completion import CompletionItem
+
+    from .lang.loader import load
+    # with the option's value still to come, click leaves the arguments unparsed, in ctx.args
+    spec = ctx.params.get("spec") or next((a for a in ctx.args if a.endswith(".pf")), None)
+    loaded = load(spec) if spec else None
+    if loaded is None or loaded.spec is None:
+        return []
+    names = [x.name for x in loaded.spec.modules] + (["modes"] if loaded.spec.modes else [])
+    return [CompletionItem(n) for n in names if n.startswith(incomplete)]
+
+
+SPEC_FILE = dict(type=click.Path(dir_okay=False), shell_complete=_complete_files(".pf"))
+WORLD_FILE = dict(type=click.Path(dir_okay=False), shell_complete=_complete_files(".yaml", ".yml"))
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
-@click.version_option(__version__, prog_name="pfc")
+@click.version_option(__version__, "-V", "--version", prog_name="pfc")
 def main():
     """Write, check, simulate and deploy Potential Function robot controllers."""
 
 
 @main.command()
-@click.argument("specs", nargs=-1, required=True, type=click.Path(dir_okay=False))
+@click.argument("specs", nargs=-1, required=True, **SPEC_FILE)
 @click.option("--strict", is_flag=True, help="Treat warnings as errors.")
-def check(specs, strict):
-    """Parse and validate SPECS; print diagnostics, or one summary line per valid file."""
+@click.option("-q", "--quiet", is_flag=True, help="One line per valid file, not what was proved.")
+def check(specs, strict, quiet):
+    """Check specs: diagnostics, or what was proved.
+
+    Prints each error and warning with its place; for a valid file, what the checks proved:
+    the machines sound, the guards, the properties over every reachable situation, the body.
+
+    \b
+      pfc check specs/quadruped.pf
+      pfc check --strict -q specs/*.pf
+    """
     worst = 0
     for path in specs:
-        loaded, diagnostics, ok = _load_checked(path, strict)
+        loaded, diagnostics, ok, report = _checked(path, strict)
         if not ok:
             errors = sum(d.is_error for d in diagnostics)
-            warnings = len(diagnostics) - errors
-            click.echo(f"{path}: {errors} error(s), {warnings} warning(s)", err=True)
+            click.echo(f"{path}: {_count(errors, 'error')}, {_count(len(diagnostics) - errors, 'warning')}", err=True)
             worst = EXIT_INVALID
             continue
         spec = loaded.spec
         states = sum(len(x.states) for x in spec.modules)
         transitions = sum(len(s.transitions) for x in spec.modules for s in x.states)
-        warnings = f", {len(diagnostics)} warning(s)" if diagnostics else ""
-        click.echo(f"{path}: ok: {len(spec.modules)} modules, {states} states, "
-                   f"{transitions} transitions, {len(spec.modes)} modes{warnings}")
+        warnings = f", {_count(len(diagnostics), 'warning')}" if diagnostics else ""
+        click.echo(f"{path}: ok: {_count(len(spec.modules), 'module')}, {_count(states, 'state')}, "
+                   f"{_count(transitions, 'transition')}, {_count(len(spec.modes), 'mode')}{warnings}")
+        if not quiet:
+            click.echo(_proved(report))
     sys.exit(worst)
 
 
+def _proved(r) -> str:
+    """What a clean check established, one fact a line."""
+    lines = [f"  sound: every state of {_count(r.machines, 'machine')} reachable, none a trap"]
+    lines += [f"  held: {a}" for a in r.asserts]
+    if r.exhaustive:
+        if r.exclusive:
+            lines.append(f"  guards: no two transitions of one priority both hold, in "
+                         f"{_count(r.situations, 'situation')} (each state with each sensor level)")
+        how = " (module by module)" if r.per_module else ""
+        lines.append(f"  proved over {_count(r.configurations, 'reachable configuration')}{how}:"
+                     if r.properties else "  no properties declared (`assert never selects ...`)")
+        lines += [f"    {p}" for p in r.properties]
+    else:
+        lines.append("  guards and properties: not verified (see the warning)")
+    if r.body:
+        lines.append("  body: every direction's path is seen by an element that forbids it")
+    return "\n".join(lines)
+
+
 @main.command()
-@click.argument("files", nargs=-1, required=True, type=click.Path(dir_okay=False))
+@click.argument("files", nargs=-1, required=True, **SPEC_FILE)
 @click.option("--check", "check_only", is_flag=True,
               help="Change nothing; exit 1 if a file is not in canonical form.")
 def fmt(files, check_only):
-    """Rewrite FILES in canonical form (comments kept); with --check, show what would change
-    (a unified diff on stdout) and exit 1 if anything would."""
+    """Format spec files canonically.
+
+    Rewrites FILES in canonical form, comments kept; with --check, changes nothing, shows what
+    would change (a unified diff on stdout) and exits 1 if anything would.
+
+    \b
+      pfc fmt specs/*.pf
+      pfc fmt --check specs/quadruped.pf | less
+    """
     from .diagnostics import read_text, render_all
     from .lang.parser import normalise, parse_text
     from .lang.printer import print_spec
@@ -121,13 +211,57 @@ def fmt(files, check_only):
     sys.exit(status)
 
 
+@main.command()
+@click.argument("name")
+@click.option("--robot", type=click.Choice(["quadruped", "wheeled", "hexapod"]), default="quadruped",
+              show_default=True, help="The bundled robot to start from.")
+@click.option("--dir", "parent", type=click.Path(file_okay=False), default=".", show_default=True,
+              help="Make the project's folder here.")
+def init(name, robot, parent):
+    """Start a project: a spec, a world, a profile.
+
+    Makes the folder NAME with NAME.pf (a bundled robot's spec, renamed), world.yaml (a mission
+    of two legs) and hardware.yaml (a profile for the spec's sensors), which check clean and
+    simulate as they are.
+
+    \b
+      pfc init mybot --robot wheeled
+      cd mybot && pfc check mybot.pf && pfc sim mybot.pf --world world.yaml
+    """
+    import os
+
+    from .init import project_files, write_project
+
+    if not name.isidentifier():
+        _fail_usage(f"`{name}` cannot name a robot: use letters, digits and _, not starting with a digit")
+    folder = os.path.join(parent, name)
+    if os.path.lexists(folder):
+        _fail_usage(f"{folder} already exists: choose another NAME or --dir; nothing was written")
+    files = project_files(name, robot)
+    try:
+        write_project(folder, files)
+    except OSError as e:
+        _fail_usage(f"{folder}: cannot write: {e.strerror or e}; nothing was written")
+    for relative in sorted(files):
+        click.echo(f"wrote {os.path.join(folder, relative)}")
+    click.echo(f"next: pfc check {os.path.join(folder, name + '.pf')}")
+
+
 @main.command("compile")
-@click.argument("spec", type=click.Path(dir_okay=False))
+@click.argument("spec", **SPEC_FILE)
 @click.option("-o", "--output", required=True, type=click.Path(file_okay=False),
               help="The package folder to write (its name is the import name).")
 @click.option("--strict", is_flag=True, help="Treat warnings as errors.")
 def compile_(spec, output, strict):
-    """Check SPEC and compile it into a standalone controller package."""
+    """Compile SPEC into a controller package.
+
+    Checks SPEC first (a spec with errors is not compiled, and OUTPUT is left as it was), then
+    writes a standalone Python package: the controller, its serial drivers and a run loop.
+
+    \b
+      pfc compile specs/quadruped.pf -o generated/quadruped
+      python -m quadruped --hardware hw.json     # in generated/, on the robot
+    """
     import os
 
     from .codegen import CompileError, package_name_problem, render, write_package
@@ -150,13 +284,23 @@ def compile_(spec, output, strict):
 
 
 @main.command()
-@click.argument("spec", type=click.Path(dir_okay=False))
-@click.option("--module", "only", metavar="NAME", help="One module's diagram (`modes`: the mode machine).")
-@click.option("-f", "--format", "fmt", type=click.Choice(["dot", "mermaid", "svg", "png"]),
+@click.argument("spec", **SPEC_FILE)
+@click.option("--module", "only", metavar="NAME", shell_complete=_complete_modules,
+              help="One module's diagram (`modes`: the mode machine).")
+@click.option("-f", "--format", "fmt", type=click.Choice(["dot", "mermaid", "svg", "png", "pdf"]),
               default=None, help="Output format (default: from -o's suffix, else dot).")
 @click.option("-o", "--output", type=click.Path(dir_okay=False), help="Write here instead of stdout.")
 def graph(spec, only, fmt, output):
-    """Draw the state diagram of each module and of the mode machine."""
+    """Draw the modules' and modes' state diagrams.
+
+    Each state shows its potential vector and the events it emits; a legend below the
+    machines explains the notation. SVG, PNG and PDF need Graphviz's `dot`.
+
+    \b
+      pfc graph specs/quadruped.pf -o quadruped.png
+      pfc graph specs/quadruped.pf --module Avoid -f pdf -o avoid.pdf
+      pfc graph specs/quadruped.pf -f mermaid
+    """
     from . import diagram
 
     loaded, _, ok = _load_checked(spec)
@@ -170,24 +314,49 @@ def graph(spec, only, fmt, output):
     if fmt is None:
         suffix = output.rsplit(".", 1)[-1].lower() if output and "." in output else "dot"
         fmt = {"mmd": "mermaid", "gv": "dot"}.get(suffix, suffix)
-        if fmt not in ("dot", "mermaid", "svg", "png"):
-            _fail_usage(f"cannot tell the format from `{output}`: give -f dot|mermaid|svg|png")
+        if fmt not in diagram.FORMATS:
+            _fail_usage(f"cannot tell the format from `{output}`: give -f {'|'.join(diagram.FORMATS)}")
     if fmt == "mermaid":
         data = diagram.to_mermaid(loaded.spec, only).encode()
     else:
         data = diagram.to_dot(loaded.spec, only).encode()
-        if fmt in ("svg", "png"):
+        if fmt != "dot":
             try:
                 data = diagram.render(data.decode(), fmt)
             except diagram.DotMissing as e:
                 _fail_usage(str(e))
     if output is None:
-        if fmt == "png":
-            _fail_usage("PNG is binary: give -o FILE")
+        if fmt in ("png", "pdf"):
+            _fail_usage(f"{fmt.upper()} is binary: give -o FILE")
         sys.stdout.write(data.decode())
     else:
         _write_output(output, data)
         click.echo(f"wrote {output}")
+
+
+@main.command()
+@click.argument("code")
+def explain(code):
+    """Explain a diagnostic's code.
+
+    What the code (the `E0203` of `error[E0203]`) means, an example that gets it, and the
+    example fixed; docs/errors.md lists every code.
+
+    \b
+      pfc explain E0203
+    """
+    from .diagnostics import did_you_mean, explanation, explanations
+
+    code = code.upper()
+    text = explanation(code)
+    if text is None:
+        # a code mistyped: two digits swapped, or one digit wrong
+        close = [c for c in explanations()["codes"] if len(c) == len(code) and c[0] == code[0] and
+                 (sorted(c) == sorted(code) or sum(a != b for a, b in zip(c, code)) == 1)]
+        hint = f"did you mean {' or '.join(f'`{c}`' for c in close[:3])}?" if close else \
+            did_you_mean(code, explanations()["codes"])
+        _fail_usage(f"no diagnostic has the code `{code}`" + (f": {hint}" if hint else "; docs/errors.md lists them"))
+    click.echo(text)
 
 
 def _load_world(path: str, mission: str | None = None, spec=None, strict: bool = False):
@@ -208,11 +377,14 @@ def _load_world(path: str, mission: str | None = None, spec=None, strict: bool =
             world = load_mission(mission, world)
     except WorldError as e:
         _fail_yaml(current, e.diagnostics)
+    if spec is not None and spec.mission is None:
+        click.echo(f"pfc: note: {spec.path} declares no mission, so no run reaches a goal: each runs to "
+                   "--max-time (or until the robot is wedged) and reports reached_goal false", err=True)
     if world.warnings:
         with open(current, encoding="utf-8", errors="replace") as f:
             click.echo(render_all(list(world.warnings), {current: f.read()}), err=True)
         if strict:
-            click.echo(f"{current}: {len(world.warnings)} warning(s), errors under --strict", err=True)
+            click.echo(f"{current}: {len(world.warnings)} warning{'s' * (len(world.warnings) != 1)}, errors under --strict", err=True)
             sys.exit(EXIT_INVALID)
     return world
 
@@ -227,13 +399,13 @@ def _fail_yaml(path: str, diagnostics) -> None:
     with open(path, encoding="utf-8", errors="replace") as f:
         source = f.read()
     click.echo(render_all(diagnostics, {path: source}), err=True)
-    click.echo(f"{path}: {len(diagnostics)} error(s)", err=True)
+    click.echo(f"{path}: {len(diagnostics)} error{'s' * (len(diagnostics) != 1)}", err=True)
     sys.exit(EXIT_INVALID)
 
 
 @main.command()
-@click.argument("spec", type=click.Path(dir_okay=False))
-@click.option("--world", "world_path", required=True, type=click.Path(dir_okay=False), help="A world file (YAML).")
+@click.argument("spec", **SPEC_FILE)
+@click.option("--world", "world_path", required=True, **WORLD_FILE, help="A world file (YAML).")
 @click.option("--mission", type=click.Path(dir_okay=False), help="A mission file (YAML) instead of the world's.")
 @click.option("--headless", is_flag=True, help="No view: run as fast as possible.")
 @click.option("--json", "as_json", is_flag=True, help="Print the run's metrics as JSON.")
@@ -242,11 +414,21 @@ def _fail_yaml(path: str, diagnostics) -> None:
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of all the simulated noise.")
 @click.option("--max-time", type=float, default=600.0, show_default=True, help="Simulated seconds at most.")
 @click.option("--strict", is_flag=True, help="Treat warnings (the spec's, the world's) as errors.")
-def sim(spec, world_path, mission, headless, as_json, trace, arbiter, seed, max_time, strict):
-    """Simulate SPEC's compiled controller driving the robot through a world."""
+@click.option("--plot", type=click.Path(dir_okay=False), help="Draw the run's track, by mode, as PNG here.")
+@click.option("--gif", type=click.Path(dir_okay=False), help="Animate the run as a GIF here.")
+def sim(spec, world_path, mission, headless, as_json, trace, arbiter, seed, max_time, strict, plot, gif):
+    """Simulate SPEC's controller in a world.
+
+    The compiled controller drives the simulated robot; the run ends at the goal, when the
+    robot is wedged, or after --max-time simulated seconds.
+
+    \b
+      pfc sim specs/quadruped.pf --world specs/worlds/paper_corridor.yaml
+      pfc sim specs/quadruped.pf --world specs/worlds/u_trap.yaml --headless --plot run.png --gif run.gif
+    """
     import json
 
-    from .sim.engine import compiled_controller, run
+    from .sim.engine import compiled_controller, footprint_of, run
 
     loaded, _, ok = _load_checked(spec, strict)
     if not ok:
@@ -255,6 +437,8 @@ def sim(spec, world_path, mission, headless, as_json, trace, arbiter, seed, max_
     if not headless and not (sys.stdout.isatty() and sys.stdin.isatty()):
         _fail_usage("the live view needs a terminal: add --headless to run without it")
     package = compiled_controller(loaded.spec, loaded.sources)
+    record = [] if plot or gif else None          # the per-tick poses only when a picture is asked for
+    stopped = False                               # by the user, in the live view
     from .util import open_output
     try:
         out = open_output(trace) if trace else None
@@ -262,15 +446,16 @@ def sim(spec, world_path, mission, headless, as_json, trace, arbiter, seed, max_
         _fail_usage(f"{trace}: cannot write the trace: {e.strerror}")
     try:
         if headless:
-            metrics, _ = run(package, world, seed=seed, arbiter=arbiter, max_time=max_time, trace=out)
+            metrics, _ = run(package, world, seed=seed, arbiter=arbiter, max_time=max_time, trace=out, record=record)
         else:
             from .sim.engine import Simulation, trace_header
             from .sim.view import SimSource, show
-            simulation = Simulation(package, world, seed, arbiter)
+            simulation = Simulation(package, world, seed, arbiter, record=record)
             if out:
                 out.write(trace_header(simulation) + "\n")
-            show(SimSource(simulation, max_time, out), f"pfc sim {spec} on {world.name}, seed {seed}")
-            metrics = simulation.metrics()
+            source = SimSource(simulation, max_time, out)
+            show(source, f"pfc sim {spec} on {world.name}, seed {seed}")
+            metrics, stopped = simulation.metrics(), source.quit
     except OSError as e:                          # the trace's disk filled, its reader went away
         if out is None:
             raise
@@ -281,11 +466,22 @@ def sim(spec, world_path, mission, headless, as_json, trace, arbiter, seed, max_
                 out.close()
             except OSError:
                 pass
+    if record is not None:
+        from .sim import plot as pictures
+        tables = package.tables
+        title = f"{spec} on {world.name}: {metrics['outcome']} after {metrics['time_s']:g} s, " \
+                f"{metrics['collisions']} collisions (arbiter {metrics['arbiter']}, seed {seed})"
+        if plot:
+            _write_output(plot, pictures.run_png(world, record, tables.MODES, title))
+        if gif:
+            _write_output(gif, pictures.run_gif(world, record, tables.MODES, footprint_of(tables), title,
+                                                tables.PERIOD_MS / 1000))
     if as_json:
         click.echo(json.dumps(metrics))
     else:
-        verdict = "reached the goal" if metrics["reached_goal"] else "did not reach the goal"
-        click.echo(f"{world.name}: {verdict} in {metrics['time_s']:g} s ({metrics['ticks']} ticks), "
+        verdict = "reached the goal in" if metrics["reached_goal"] else \
+            "stopped by the user after" if stopped else "did not reach the goal in"
+        click.echo(f"{world.name}: {verdict} {metrics['time_s']:g} s ({metrics['ticks']} ticks), "
                    f"{metrics['collisions']} collisions, path {metrics['path_length_cm']:g} cm, "
                    f"min clearance {metrics['min_clearance_cm']} cm, {metrics['reversals']} reversals, "
                    f"final mode {metrics['final_mode']}, arbiter {metrics['arbiter']}, seed {seed}")
@@ -303,11 +499,13 @@ def _position(text: str | None):
 
 @main.command()
 @click.argument("trace", type=click.Path(dir_okay=False))
-@click.option("--world", "world_path", type=click.Path(dir_okay=False),
+@click.option("--world", "world_path", **WORLD_FILE,
               help="draw this world under the run (a robot's log has none of its own)")
 @click.option("--at", "at", metavar="TICK|Ns", help="start at this tick (120) or time (30s)")
 def replay(trace, world_path, at):
-    """Play a `pfc sim --trace` file or a robot's `--log` back in the live view.
+    """Replay a trace or a robot's log.
+
+    Plays a `pfc sim --trace` file or a robot's `--log` back in the live view.
 
     Keys: space pauses, n and b step forwards and backwards, [ and ] jump 10 s, g goes to a
     tick (or a time, typed with s), + and - change the speed, q quits.
@@ -344,9 +542,11 @@ def replay(trace, world_path, at):
 
 @main.command()
 @click.argument("address")
-@click.option("--world", "world_path", type=click.Path(dir_okay=False), help="draw this world under the robot's ticks")
+@click.option("--world", "world_path", **WORLD_FILE, help="draw this world under the robot's ticks")
 def monitor(address, world_path):
-    """Watch a running robot live: its ticks, decisions, readings and link, as they come.
+    """Watch a running robot live.
+
+    Its ticks, decisions, readings and link, as they come.
 
     The robot sends them: start its run loop with `--telemetry udp://THIS_MACHINE:PORT` (or a
     broadcast address), then listen here on PORT. Losing the telemetry never slows the robot.
@@ -376,8 +576,8 @@ def monitor(address, world_path):
 
 
 @main.command()
-@click.argument("spec", type=click.Path(dir_okay=False))
-@click.option("--world", "world_path", required=True, type=click.Path(dir_okay=False), help="A world file (YAML).")
+@click.argument("spec", **SPEC_FILE)
+@click.option("--world", "world_path", required=True, **WORLD_FILE, help="A world file (YAML).")
 @click.option("--mission", type=click.Path(dir_okay=False), help="A mission file (YAML) instead of the world's.")
 @click.option("--seeds", type=click.IntRange(1, 100_000), default=20, show_default=True, help="Runs per arbiter.")
 @click.option("--jobs", type=click.IntRange(1, 256), default=1, show_default=True, help="Parallel processes.")
@@ -386,7 +586,15 @@ def monitor(address, world_path):
 @click.option("--plot", type=click.Path(dir_okay=False), help="Draw both arbiters' tracks to this PNG.")
 @click.option("--strict", is_flag=True, help="Treat warnings (the spec's, the world's) as errors.")
 def compare(spec, world_path, mission, seeds, jobs, max_time, as_json, plot, strict):
-    """Run both arbiters over many seeds on one world and compare them."""
+    """Compare PF and subsumption over many seeds.
+
+    Runs both arbiters on one world, one run per seed, in parallel, and prints their success
+    rates, times, collisions, path lengths and clearances side by side.
+
+    \b
+      pfc compare specs/quadruped.pf --world specs/worlds/u_trap.yaml --seeds 20
+      pfc compare specs/quadruped.pf --world specs/worlds/paper_corridor.yaml --plot runs.png
+    """
     import json
 
     from .sim import batch
@@ -451,7 +659,14 @@ def _load_profile(path: str, spec=None) -> dict:
 @click.option("--spec", type=click.Path(dir_okay=False), help="Check the profile against this spec's sensors.")
 @click.option("-o", "--output", type=click.Path(dir_okay=False), help="Write it as JSON (what the robot reads).")
 def hardware(profile, spec, output):
-    """Validate a hardware profile (ports, frame order, calibration, period, watchdog)."""
+    """Check a hardware profile.
+
+    Validates the ports, frame order, calibration, period and watchdog of PROFILE (YAML), against
+    a spec's sensors with --spec, and writes it as the JSON the robot reads with -o.
+
+    \b
+      pfc hardware specs/hardware/quadruped.yaml --spec specs/quadruped.pf -o hw.json
+    """
     import json
 
     loaded_spec = None
@@ -469,8 +684,8 @@ def hardware(profile, spec, output):
 
 
 @main.command()
-@click.argument("spec", type=click.Path(dir_okay=False))
-@click.option("--world", "world_path", required=True, type=click.Path(dir_okay=False))
+@click.argument("spec", **SPEC_FILE)
+@click.option("--world", "world_path", required=True, **WORLD_FILE)
 @click.option("--hardware", "profile_path", required=True, type=click.Path(dir_okay=False),
               help="The hardware profile the controller will use (frame order, calibration, period).")
 @click.option("--ports", "ports_file", type=click.Path(dir_okay=False), help="Write the two device paths here (JSON).")
@@ -499,9 +714,10 @@ def hardware(profile, spec, output):
 def emulate(spec, world_path, profile_path, ports_file, seed, max_time, corrupt, drop, silence_at, silence_for,
             fault, fault_at, fault_for, link_dir, reopen_at, record, package, trace_path, robot_log, arbiter, headless,
             telemetry):
-    """Serve the simulated robot's boards on pseudo-terminals for a compiled controller.
+    """Emulate the robot's boards on pseudo-terminals.
 
-    With --run PACKAGE it also starts the package against them, as the robot runs it, and shows
+    The simulated robot's sensor and locomotion boards, for a compiled controller to drive
+    through its serial drivers. With --run PACKAGE it also starts the package against them, as the robot runs it, and shows
     the emulated robot live with the package's own decisions (or, --headless, prints the
     metrics); faults apply as without it. q, the time limit, the goal, or the package exiting
     ends the run: the package gets SIGTERM (it sends Stop), then the boards close.
@@ -631,7 +847,10 @@ def _hardware_in_the_loop(emulator, package, profile_path, max_time, arbiter, ro
 @click.option("--identity", type=click.Path(dir_okay=False), help="ssh private key.")
 @click.option("--ssh-option", "ssh_options", multiple=True, help="Passed to ssh and scp as -o OPTION.")
 def deploy(package, target, dry_run, reload, list_, rollback, port, identity, ssh_options):
-    """Copy a compiled PACKAGE to the robot: versioned, checked, swapped in atomically.
+    """Deploy a package to the robot, atomically.
+
+    Copies a compiled PACKAGE to a local folder or over ssh as a new version, checks it there,
+    and swaps it in atomically; --list and --rollback work on what is on the target.
 
     \b
       pfc deploy generated/quadruped --to robot@192.168.1.7:/opt/pfc --reload

@@ -25,7 +25,7 @@ import subprocess
 
 from .codegen import MANIFEST, package_name_problem, read_manifest
 from .runtime.drivers import RELOAD, file_problems, read_file, version_id
-from .util import abandoned, remove, scratch
+from .util import abandoned, new_mode, remove, scratch
 
 
 class DeployError(Exception):
@@ -192,7 +192,7 @@ def deploy_local(folder: str, root: str, dry_run: bool = False, reload: bool = F
             for name, digest in manifest["files"].items():              # check where it landed
                 if _sha(os.path.join(tmp, package, name)) != digest:
                     raise DeployError(f"{name} changed while it was copied; nothing was changed")
-            os.chmod(tmp, 0o755)              # mkdtemp made it 0700: others on the robot run it too
+            os.chmod(tmp, new_mode(0o777))    # mkdtemp made it 0700: others on the robot run it too
             os.rename(tmp, final)
         except BaseException:
             shutil.rmtree(tmp, ignore_errors=True)

@@ -1,8 +1,9 @@
 """One diagnostic type for every file pfc reads: specs, worlds, hardware profiles.
 
-A diagnostic renders like a compiler's: `file:line:col: error: message`, the
+A diagnostic renders like a compiler's: `file:line:col: error[E0203]: message`, the
 source line, a caret under the column (a tilde run under the rest of the span),
-and a hint where one helps.
+and a hint where one helps. The code names the kind of mistake; `pfc explain CODE`
+(pfc/errors.yaml) says more. On a terminal the severity, caret and hint are coloured.
 """
 
 from __future__ import annotations
@@ -10,6 +11,8 @@ from __future__ import annotations
 import difflib
 import errno
 import functools
+import os
+import sys
 from dataclasses import dataclass
 from typing import Iterable
 
@@ -27,6 +30,7 @@ class Diagnostic:
     span: Span | None
     hint: str | None = None
     notes: tuple[str, ...] = ()   # further lines, e.g. a counterexample
+    code: str | None = None       # the kind of mistake, e.g. E0203: see pfc/errors.yaml
 
     @property
     def is_error(self) -> bool:
@@ -36,16 +40,20 @@ class Diagnostic:
         s = self.span
         return (s.path, s.line, s.column) if s else ("", 0, 0)
 
-    def render(self, source: str | None = None) -> str:
-        return self.render_lines(source.splitlines() if source is not None else [])
+    def render(self, source: str | None = None, color: bool = False) -> str:
+        return self.render_lines(source.splitlines() if source is not None else [], color)
 
-    def render_lines(self, lines: list[str]) -> str:
+    def render_lines(self, lines: list[str], color: bool = False) -> str:
         """As render(), from the source already split: render_all splits each file once."""
+        paint = _paint if color else _plain
+        style = _SEVERITY_STYLE.get(self.severity, BOLD)
+        label = paint(style, self.severity + (f"[{self.code}]" if self.code else ""))
+        hint = f"  {paint(HINT_STYLE, 'hint:')} {self.hint}" if self.hint else None
         if self.span is None:
-            head = f"pfc: {self.severity}: {self.message}"
-            return head + (f"\n  hint: {self.hint}" if self.hint else "")
+            head = f"pfc: {label}: {self.message}"
+            return head + (f"\n{hint}" if hint else "")
         s = self.span
-        out = [f"{s.path}:{s.line}:{s.column}: {self.severity}: {self.message}"]
+        out = [f"{paint(BOLD, f'{s.path}:{s.line}:{s.column}:')} {label}: {self.message}"]
         if 1 <= s.line <= len(lines):
             text = lines[s.line - 1].replace("\t", " ")
             if len(text) > 200:      # a huge line: show the part around the column
@@ -56,11 +64,36 @@ class Diagnostic:
             width = (s.end_column - s.column) if s.end_line == s.line else 1
             width = max(1, min(width, len(text) - col + 2))
             out.append(f"  {text}")
-            out.append("  " + " " * (col - 1) + "^" + "~" * (width - 1))
-        if self.hint:
-            out.append(f"  hint: {self.hint}")
+            out.append("  " + " " * (col - 1) + paint(style, "^" + "~" * (width - 1)))
+        if hint:
+            out.append(hint)
         out.extend(f"  note: {n}" for n in self.notes)
         return "\n".join(out)
+
+
+# ANSI styles (SGR parameters): the severity's colour also marks the caret
+BOLD, RED, YELLOW, CYAN = "1", "1;31", "1;33", "1;36"
+_SEVERITY_STYLE = {ERROR: RED, WARNING: YELLOW}
+HINT_STYLE = CYAN
+
+
+def _paint(style: str, text: str) -> str:
+    return f"\x1b[{style}m{text}\x1b[0m"
+
+
+def _plain(style: str, text: str) -> str:
+    return text
+
+
+def use_color(stream=None, environ=None) -> bool:
+    """Whether diagnostics written to `stream` (stderr) get colour: only on a terminal, never
+    with NO_COLOR set to anything (https://no-color.org) or TERM=dumb."""
+    stream = sys.stderr if stream is None else stream
+    environ = os.environ if environ is None else environ
+    if environ.get("NO_COLOR") or environ.get("TERM") == "dumb":
+        return False
+    isatty = getattr(stream, "isatty", None)
+    return bool(isatty and isatty())
 
 
 def did_you_mean(name: str, candidates: Iterable[str]) -> str | None:
@@ -128,13 +161,16 @@ def _one_edit(a: str, b: str) -> bool:
     return short[i + (len(a) == len(b)):] == long_[i + 1:]
 
 
-def render_all(diagnostics: Iterable[Diagnostic], sources: dict[str, str]) -> str:
+def render_all(diagnostics: Iterable[Diagnostic], sources: dict[str, str], color: bool | None = None) -> str:
+    """Every diagnostic in source order; coloured when `color`, by default when stderr,
+    where pfc prints them, is a terminal that wants colour (use_color)."""
+    color = use_color() if color is None else color
     ordered = sorted(diagnostics, key=Diagnostic.sort_key)
     split: dict[str, list[str]] = {}
     for d in ordered:
         if d.span and d.span.path not in split and sources.get(d.span.path) is not None:
             split[d.span.path] = sources[d.span.path].splitlines()
-    return "\n".join(d.render_lines(split.get(d.span.path, []) if d.span else []) for d in ordered)
+    return "\n".join(d.render_lines(split.get(d.span.path, []) if d.span else [], color) for d in ordered)
 
 
 def position(text: str, offset: int) -> tuple[int, int]:
@@ -168,20 +204,48 @@ def read_text(path: str, what: str, limit: int = MAX_TEXT) -> tuple[str | None, 
     try:
         data = read_file(path, limit)
     except FileNotFoundError:
-        return None, Diagnostic(ERROR, f"{printable(path)}: no such file", None)
+        return None, Diagnostic(ERROR, f"{printable(path)}: no such file", None, code="E0001")
     except IsADirectoryError:
-        return None, Diagnostic(ERROR, f"{printable(path)}: is a directory, not a {what} file", None)
+        return None, Diagnostic(ERROR, f"{printable(path)}: is a directory, not a {what} file", None, code="E0001")
     except NotAFile as e:
         more = f", the most pfc reads as a {what}" if e.errno == errno.EFBIG else ""
-        return None, Diagnostic(ERROR, f"{printable(path)}: {e.strerror}{more}", None)
+        return None, Diagnostic(ERROR, f"{printable(path)}: {e.strerror}{more}", None, code="E0001")
     except OSError as e:
-        return None, Diagnostic(ERROR, f"{printable(path)}: cannot read: {e.strerror}", None)
+        return None, Diagnostic(ERROR, f"{printable(path)}: cannot read: {e.strerror}", None, code="E0001")
     except ValueError:                 # open() refuses a NUL in the name
-        return None, Diagnostic(ERROR, f"{printable(path)}: cannot read: the name holds a NUL byte", None)
+        return None, Diagnostic(ERROR, f"{printable(path)}: cannot read: the name holds a NUL byte", None, code="E0001")
     try:
         return data.decode("utf-8"), None
     except UnicodeDecodeError as e:
         before = data[:e.start].decode("utf-8", "replace")
         line, col = position(before, len(before))
         return None, Diagnostic(ERROR, f"the file is not UTF-8 text (byte 0x{data[e.start]:02x})",
-                                Span(path, line, col, line, col + 1), f"save the {what} as UTF-8")
+                                Span(path, line, col, line, col + 1), f"save the {what} as UTF-8", code="E0002")
+
+
+@functools.lru_cache(maxsize=1)
+def explanations() -> dict:
+    """pfc/errors.yaml, the one place each code's meaning is written: `prelude` (the spec the
+    examples are checked on, by tests/test_explain.py) and `codes`."""
+    import yaml
+    from importlib import resources
+    return yaml.safe_load(resources.files("pfc").joinpath("errors.yaml").read_text(encoding="utf-8"))
+
+
+def explanation(code: str) -> str | None:
+    """What `pfc explain CODE` prints, as `rustc --explain` does: the meaning, an example that
+    gets the diagnostic, the example fixed. None for an unknown code."""
+    entry = explanations()["codes"].get(code)
+    if entry is None:
+        return None
+    kind = "world file" if entry.get("kind") == "world" else "spec"
+    parts = [f"{code}: {entry['title']}", entry["text"],
+             f"For example, this {kind} gets {code}:", _indent(entry["error"]),
+             "and this is it fixed:", _indent(entry["fix"])]
+    if entry.get("note"):
+        parts.append(entry["note"])
+    return "\n\n".join(parts)
+
+
+def _indent(text: str) -> str:
+    return "\n".join("    " + printable(line) if line else "" for line in text.rstrip("\n").split("\n"))

@@ -307,6 +307,7 @@ class Transition:
     priority: Num | None
     span: Span | None = _span()
     target_span: Span | None = _span()
+    event_span: Span | None = _span()     # the `on NAME`'s name, for a message about it
 
 
 @dataclass(frozen=True)
@@ -346,6 +347,7 @@ class Module:
     asserts: tuple[OnlyTo, ...]
     stateless: bool      # written without states: one implicit state named like the module
     span: Span | None = _span()
+    uses_spans: tuple[Span, ...] = field(default=(), compare=False, repr=False)   # per `uses` name
 
     def state(self, name: str) -> State | None:
         return next((s for s in self.states if s.name == name), None)
@@ -419,6 +421,7 @@ class Mission:
     advance_on: str      # the event whose landmark ID ends a leg
     span: Span | None = _span()
     lines: tuple[tuple[str, int], ...] = field(default=(), compare=False, repr=False)
+    name_spans: tuple[Span, ...] = field(default=(), compare=False, repr=False)   # the three names'
 
 
 MISSION_EVENTS = ("leg", "complete")   # emitted by the mission, consumed by modes

@@ -37,13 +37,26 @@ def write_bytes_atomic(path: str, data: bytes) -> None:
             f.write(data)
             f.flush()
             os.fsync(f.fileno())
-        if os.path.exists(path):
-            os.chmod(tmp, os.stat(path).st_mode & 0o7777)
+        # mkstemp makes the file 0600: keep the mode of the file replaced, or give a new one the
+        # mode the user's umask gives new files, as other tools' files have
+        os.chmod(tmp, os.stat(path).st_mode & 0o7777 if os.path.exists(path) else new_mode(0o666))
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
+
+
+def new_mode(mode: int) -> int:
+    """`mode` (0o666 for a file, 0o777 for a folder) less the process's umask: what open() or
+    mkdir() would have given, for a file or folder that mkstemp or mkdtemp made private."""
+    try:                            # Linux says it without changing it (other threads may be writing)
+        with open("/proc/self/status", encoding="ascii") as f:
+            mask = next(int(line.split()[1], 8) for line in f if line.startswith("Umask:"))
+    except (OSError, StopIteration, ValueError, IndexError):
+        mask = os.umask(0o022)      # elsewhere the only way to read it is to set it, and put it back
+        os.umask(mask)
+    return mode & ~mask
 
 
 def open_output(path: str, binary: bool = False):

@@ -1,5 +1,7 @@
 """Semantic checks: each defect gets its own message at its own position; valid specs pass."""
 
+import re
+
 import pytest
 
 from conftest import EXAMPLES, MINI, ROOT, diagnose, errors, write
@@ -65,7 +67,7 @@ CASES = [
      "level thresholds must increase: 20 after 40", None),
     ("mode-unknown-module", "on Avoid", "on Avoid, Compas", "on Avoid, Compas", 5,
      "mode `Run` switches on unknown module `Compas`", None),
-    ("mode-unknown-event", "    on Avoid\n", "    on Avoid\n    -> Run on goal\n", "-> Run on goal", 5,
+    ("mode-unknown-event", "    on Avoid\n", "    on Avoid\n    -> Run on goal\n", "-> Run on goal", 15,
      "no module emits the event `goal`", "modules emit no events; the mission emits leg and complete"),
     ("guard-reads-unused-sensor", "dist[1] >= far", "heading >= far", "heading >= far", 23,
      "`heading` reads sensor `heading`, which this module does not use", "add it to `uses`, or read only dist"),
@@ -305,3 +307,97 @@ def test_stop_is_reserved_so_the_fail_safe_always_stops(tmp_path):
     from pfc.lang.loader import load
     low = lower(load(write(tmp_path, MINI.replace("fixed B Back", "fixed B Stop"))).spec)
     assert low.gaits[low.stop_command] == ("stop", None, 0) and low.effects[low.stop_command] == ()
+
+
+# issue 16: one misspelt name in `uses` is one error, not one per read of the sensor
+def test_a_misspelt_sensor_in_uses_is_one_error(tmp_path):
+    quadruped = (ROOT / "specs/quadruped.pf").read_text(encoding="utf-8")
+    for text in (edit("module Avoid uses dist", "module Avoid uses dsit"),
+                 quadruped.replace("module Avoid uses dist", "module Avoid uses dsit")):
+        found = errors(tmp_path, text)
+        assert [(msg, hint) for *_, msg, hint in found] == [
+            ("module `Avoid` uses unknown sensor `dsit`", "did you mean `dist`?")]
+
+
+def test_reads_of_unused_sensors_are_still_reported_when_uses_is_right(tmp_path):
+    text = edit("module Avoid uses dist", "sensor rear: distance[1] cm { at 180 guards B levels { near < 20, far } }\n\n"
+                "module Avoid uses dist")
+    text = edit("-> Clear when dist[1] >= far", "-> Clear when rear[0] >= far", text)
+    assert [msg for *_, msg, _ in errors(tmp_path, text)] == [
+        "`rear` reads sensor `rear`, which this module does not use"]
+
+
+# issue 16: codes in the rendering, colour on a terminal only
+def _diagnostic():
+    from pfc.diagnostics import ERROR, Diagnostic
+    from pfc.model import Span
+    return Diagnostic(ERROR, "unknown sensor `dsit`", Span("a.pf", 1, 19, 1, 23), "did you mean `dist`?", code="E0203")
+
+
+def test_the_code_is_shown_like_rustc_and_colour_off_is_plain():
+    d = _diagnostic()
+    plain = d.render("module Avoid uses dsit {")
+    assert plain == ("a.pf:1:19: error[E0203]: unknown sensor `dsit`\n"
+                     "  module Avoid uses dsit {\n"
+                     "                    ^~~~\n"
+                     "  hint: did you mean `dist`?")
+    assert "\x1b" not in plain and d.render("module Avoid uses dsit {", color=False) == plain
+    import dataclasses
+    assert dataclasses.replace(d, code=None).render("x").splitlines()[0] == "a.pf:1:19: error: unknown sensor `dsit`"
+
+
+def test_colour_marks_severity_caret_and_hint():
+    from pfc.diagnostics import WARNING, render_all
+    d = _diagnostic()
+    lines = render_all([d], {"a.pf": "module Avoid uses dsit {"}, color=True).splitlines()
+    assert lines[0] == "\x1b[1ma.pf:1:19:\x1b[0m \x1b[1;31merror[E0203]\x1b[0m: unknown sensor `dsit`"
+    assert lines[2] == "  " + " " * 18 + "\x1b[1;31m^~~~\x1b[0m"
+    assert lines[3] == "  \x1b[1;36mhint:\x1b[0m did you mean `dist`?"
+    import dataclasses
+    warning = dataclasses.replace(d, severity=WARNING).render("x", color=True)
+    assert "\x1b[1;33mwarning[E0203]\x1b[0m" in warning
+    assert re.sub("\x1b\\[[0-9;]*m", "", "\n".join(lines)) == d.render("module Avoid uses dsit {")
+
+
+class _Stream:
+    def __init__(self, tty):
+        self.tty = tty
+
+    def isatty(self):
+        return self.tty
+
+
+@pytest.mark.parametrize("tty, env, expected", [
+    (True, {}, True), (False, {}, False), (True, {"NO_COLOR": "1"}, False), (True, {"NO_COLOR": "0"}, False),
+    (True, {"TERM": "dumb"}, False), (True, {"TERM": "xterm-256color"}, True)])
+def test_colour_only_on_a_terminal_without_no_color(tty, env, expected):
+    from pfc.diagnostics import use_color
+    assert use_color(_Stream(tty), env) is expected
+
+
+def test_summaries_count_in_words(tmp_path):
+    from conftest import run_pfc
+    one = run_pfc("check", write(tmp_path, edit("L 4,", "L 40,")))
+    two = run_pfc("check", write(tmp_path, edit("L 4,", "L 40,", edit("F GO,", "F 60,")), "two.pf"))
+    assert one.stderr.splitlines()[-1].endswith(": 1 error, 0 warnings")
+    assert two.stderr.splitlines()[-1].endswith(": 2 errors, 0 warnings")
+    assert "\x1b" not in one.stderr          # not a terminal: no colour
+
+
+def test_misspelt_names_are_pointed_at_where_they_are_written(tmp_path):
+    """The error once pointed at the transition's `->` or at the `mission {` line."""
+    quadruped = (ROOT / "specs/quadruped.pf").read_text(encoding="utf-8")
+    text = quadruped.replace("    -> Arrival on goal\n", "    -> Arrival on gaol\n", 1)
+    line = line_of(text, "-> Arrival on gaol")
+    [(_, at, col, msg, hint)] = errors(tmp_path, text)
+    assert (at, col, msg) == (line, text.splitlines()[line - 1].index("gaol") + 1, "no module emits the event `gaol`")
+    assert hint == "did you mean `goal`?"
+    text = quadruped.replace("    advance on goal\n", "    advance on gaol\n")
+    assert [(at, col, msg) for _, at, col, msg, _ in errors(tmp_path, text)] == [
+        (line_of(text, "advance on gaol"), 16, "the mission advances on `gaol`, which no module emits")]
+    text = quadruped.replace("    compass heading\n", "    compass haeding\n")
+    assert (line_of(text, "compass haeding"), 13, "unknown sensor `haeding` in the mission") in \
+        [(at, col, msg) for _, at, col, msg, _ in errors(tmp_path, text)]
+    text = quadruped.replace("module Avoid uses dist {", "module Avoid uses dsit {")
+    [(_, at, col, *_)] = errors(tmp_path, text)
+    assert (at, col) == (line_of(text, "module Avoid uses dsit"), 19)

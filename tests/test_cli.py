@@ -11,16 +11,37 @@ from conftest import EXAMPLES, MINI, ROOT, pfc_command, run_pfc, write
 from fuzzing import Judge
 
 
-def test_check_the_paper_spec():
+def test_check_the_paper_spec_says_what_it_proved():
     r = run_pfc("check", "specs/quadruped.pf")
     assert r.returncode == 0, r.stderr
-    assert r.stdout == "specs/quadruped.pf: ok: 3 modules, 28 states, 67 transitions, 3 modes\n"
+    lines = r.stdout.splitlines()
+    assert lines[0] == "specs/quadruped.pf: ok: 3 modules, 28 states, 67 transitions, 3 modes"
+    # the spec's own declarations, copied from specs/quadruped.pf: each is reported as proved
+    assert "  held: Avoid: Urgent only -> RotateLeft, RotateRight" in lines
+    assert "  sound: every state of 4 machines reachable, none a trap" in lines   # 3 modules and the modes
+    proved = lines.index(next(line for line in lines if line.startswith("  proved over ")))
+    assert lines[proved + 1:proved + 4] == ["    never selects each dist <= near", "    selects B only when Avoid in Urgent",
+                                            "    never selects each sweep <= danger"]
+    assert re.match(r"  guards: no two transitions of one priority both hold, in [\d,]+ situations", lines[proved - 1])
+    assert lines[-1] == "  body: every direction's path is seen by an element that forbids it"
     assert r.stderr == ""
+
+
+def test_check_claims_nothing_a_warning_contradicts_and_counts_in_words(tmp_path):
+    """Two transitions of one priority that both fire: a warning, and no claim about the guards."""
+    path = write(tmp_path, MINI.replace("        -> Blocked when dist[1] <= near\n",
+                                        "        -> Blocked when dist[1] <= near\n        -> Blocked when dist[0] <= near\n"))
+    r = run_pfc("check", path)
+    assert r.returncode == 0 and "warning" in r.stderr
+    assert r.stdout.splitlines()[0] == f"{path}: ok: 1 module, 2 states, 3 transitions, 1 mode, 1 warning"
+    assert "guards:" not in r.stdout and "no properties declared" in r.stdout
+    r = run_pfc("check", "--strict", path)
+    assert r.returncode == 1 and f"{path}: 0 errors, 1 warning" in r.stderr
 
 
 def test_check_several_files_one_line_each():
     files = [str(p.relative_to(ROOT)) for p in EXAMPLES if "common" not in p.parts]
-    r = run_pfc("check", *files)
+    r = run_pfc("check", "-q", *files)
     assert r.returncode == 0, r.stderr
     assert [line.split(":")[0] for line in r.stdout.splitlines()] == files
 
@@ -30,12 +51,12 @@ def test_invalid_spec_exits_1_with_positioned_diagnostics(tmp_path):
     r = run_pfc("check", path)
     assert r.returncode == 1
     lines = r.stderr.splitlines()
-    assert lines[0] == f"{path}:38:9: error: potential 40 is outside the declared range -10 .. 10"
+    assert lines[0] == f"{path}:38:9: error[E0301]: potential 40 is outside the declared range -10 .. 10"
     assert lines[1] == "          L 40, R 3, F -5, B -10"
     assert lines[2] == "          ^~~~"
-    assert f"{path}:39:12: error: module `Avoid` has no state `Claer`" in lines
+    assert f"{path}:39:12: error[E0205]: module `Avoid` has no state `Claer`" in lines
     assert "  hint: did you mean `Clear`?" in lines
-    assert lines[-1] == f"{path}: 2 error(s), 0 warning(s)"
+    assert lines[-1] == f"{path}: 2 errors, 0 warnings"
     assert "Traceback" not in r.stderr
 
 
@@ -50,7 +71,7 @@ def test_strict_makes_warnings_errors(tmp_path):
     path = write(tmp_path, MINI.replace("mode Run initial {", "module Idle uses dist { else 0 }\n\nmode Run initial {"))
     assert run_pfc("check", path).returncode == 0
     r = run_pfc("check", "--strict", path)
-    assert r.returncode == 1 and "warning: no event mode switches on module `Idle`" in r.stderr
+    assert r.returncode == 1 and "warning[W0403]: no event mode switches on module `Idle`" in r.stderr
 
 
 def test_fmt_check_passes_on_every_example():
@@ -83,7 +104,7 @@ def test_fmt_rewrites_in_place_and_is_idempotent(tmp_path):
 def test_fmt_refuses_a_broken_file_and_leaves_it_alone(tmp_path):
     path = write(tmp_path, MINI[:200])
     r = run_pfc("fmt", path)
-    assert r.returncode == 1 and "error: unexpected end of file" in r.stderr
+    assert r.returncode == 1 and "error[E0103]: unexpected end of file" in r.stderr
     assert open(path).read() == MINI[:200]
 
 
@@ -166,7 +187,7 @@ def test_an_import_of_a_device_or_fifo_is_an_error_at_the_import(tmp_path):
     for target, kind in (("/dev/zero", "a character device"), ("pipe.pf", "a FIFO")):
         path = write(tmp_path, f'import "{target}"\n' + MINI)
         r = subprocess.run(pfc_command() + ["check", path], capture_output=True, text=True, timeout=60)
-        assert r.returncode == 1 and f"{path}:1:1: error: cannot import " in r.stderr, r.stderr
+        assert r.returncode == 1 and f"{path}:1:1: error[E0001]: cannot import " in r.stderr, r.stderr
         assert f"is {kind}, not a regular file" in r.stderr
 
 
@@ -183,7 +204,7 @@ def test_a_chain_of_1200_imports_is_read_without_recursion(tmp_path):
     for i in range(n):
         (tmp_path / f"c{i}.pf").write_text(f'import "c{i + 1}.pf"\n' if i < n - 1 else MINI)
     r = run_pfc("check", str(tmp_path / "c0.pf"))
-    assert r.returncode == 0 and "ok: 1 modules, 2 states" in r.stdout, r.stderr
+    assert r.returncode == 0 and "ok: 1 module, 2 states" in r.stdout, r.stderr
     (tmp_path / f"c{n - 1}.pf").write_text('import "c0.pf"\n' + MINI)        # and a cycle that long
     r = run_pfc("check", str(tmp_path / "c0.pf"))
     assert r.returncode == 1 and "import cycle: " in r.stderr and "Traceback" not in r.stderr
@@ -245,3 +266,101 @@ def test_an_output_through_a_symlink_is_written_where_it_points(tmp_path):
     os.symlink(real, tmp_path / "link.dot")
     assert run_pfc("graph", "specs/quadruped.pf", "-o", str(tmp_path / "link.dot")).returncode == 0
     assert os.path.islink(tmp_path / "link.dot") and real.read_text().startswith("digraph")
+
+
+@pytest.mark.parametrize("umask, file_mode, folder_mode", [(0o022, 0o644, 0o755), (0o077, 0o600, 0o700)])
+def test_what_pfc_writes_follows_the_umask(tmp_path, umask, file_mode, folder_mode):
+    """Files made through a private temporary (mkstemp's 0600, mkdtemp's 0700) once kept it."""
+    import os
+    import stat
+
+    def pfc(*args):
+        done = subprocess.run(pfc_command() + list(args), cwd=ROOT, capture_output=True, text=True, umask=umask)
+        assert done.returncode == 0, done.stderr
+
+    mode = lambda p: stat.S_IMODE(os.stat(p).st_mode)      # noqa: E731
+    pfc("graph", "specs/quadruped.pf", "-o", str(tmp_path / "g.dot"))
+    pfc("graph", "specs/quadruped.pf", "-o", str(tmp_path / "g.svg"))
+    pfc("compile", "specs/quadruped.pf", "-o", str(tmp_path / "quadruped"))
+    pfc("deploy", str(tmp_path / "quadruped"), "--to", str(tmp_path / "robot"))
+    assert mode(tmp_path / "g.dot") == mode(tmp_path / "g.svg") == file_mode
+    assert mode(tmp_path / "quadruped") == folder_mode and mode(tmp_path / "quadruped" / "step.py") == file_mode
+    version = os.path.realpath(tmp_path / "robot" / "current")
+    assert mode(version) == folder_mode and mode(os.path.join(version, "quadruped", "tables.py")) == file_mode
+    os.chmod(tmp_path / "g.dot", 0o640)                    # a file replaced keeps its own mode
+    pfc("graph", "specs/quadruped.pf", "-o", str(tmp_path / "g.dot"))
+    assert mode(tmp_path / "g.dot") == 0o640
+
+
+@pytest.mark.parametrize("robot, frame", [("quadruped", "dist, heading, ir"), ("wheeled", "dist, back, skim"),
+                                          ("hexapod", "skim, dist, heading, ir")])
+def test_init_makes_a_project_that_checks_clean_and_simulates(tmp_path, robot, frame):
+    r = run_pfc("init", "mybot", "--robot", robot, "--dir", str(tmp_path))
+    assert r.returncode == 0, r.stderr
+    project = tmp_path / "mybot"
+    spec = (project / "mybot.pf").read_text()
+    assert "robot mybot {" in spec and f"robot {robot} {{" not in spec
+    assert f"  frame: [{frame}]" in (project / "hardware.yaml").read_text()      # the spec's sensors, in order
+    r = run_pfc("check", "--strict", str(project / "mybot.pf"))
+    assert r.returncode == 0 and r.stderr == "", r.stderr
+    r = run_pfc("hardware", str(project / "hardware.yaml"), "--spec", str(project / "mybot.pf"))
+    assert r.returncode == 0, r.stderr
+    r = run_pfc("sim", str(project / "mybot.pf"), "--world", str(project / "world.yaml"), "--headless", "--json",
+                "--max-time", "30", "--strict")
+    assert r.returncode == 0, r.stderr
+    import json
+    metrics = json.loads(r.stdout)
+    assert metrics["collisions"] == 0 and metrics["path_length_cm"] > 50
+
+
+def test_init_never_overwrites_and_refuses_a_name_that_is_no_identifier(tmp_path):
+    (tmp_path / "mybot").mkdir()
+    (tmp_path / "mybot" / "notes.txt").write_text("mine")
+    r = run_pfc("init", "mybot", "--dir", str(tmp_path))
+    assert r.returncode == 2 and "already exists" in r.stderr
+    assert [p.name for p in (tmp_path / "mybot").iterdir()] == ["notes.txt"]
+    r = run_pfc("init", "my-bot", "--dir", str(tmp_path))
+    assert r.returncode == 2 and "cannot name a robot" in r.stderr and not (tmp_path / "my-bot").exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["mybot"]        # no scratch folder left behind
+
+
+def test_a_spec_without_a_mission_is_told_it_can_reach_no_goal():
+    r = run_pfc("sim", "specs/wheeled.pf", "--world", "specs/worlds/t_junction.yaml", "--headless", "--max-time", "2")
+    assert r.returncode == 0 and "specs/wheeled.pf declares no mission, so no run reaches a goal" in r.stderr
+    r = run_pfc("sim", "specs/quadruped.pf", "--world", "specs/worlds/t_junction.yaml", "--headless", "--max-time", "2")
+    assert r.returncode == 0 and "mission" not in r.stderr
+
+
+def _complete(words: str, cwd=ROOT) -> list[str]:
+    """What bash completion offers for the last of `words` (click's protocol: type,value lines)."""
+    import os
+    env = {**os.environ, "_PFC_COMPLETE": "bash_complete", "COMP_WORDS": words, "COMP_CWORD": str(len(words.split(" ")) - 1)}
+    done = subprocess.run(pfc_command(), cwd=cwd, env=env, capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0, done.stderr
+    return done.stdout.splitlines()
+
+
+def test_completion_offers_specs_worlds_and_the_specs_modules():
+    worlds = sorted(p.name for p in (ROOT / "specs" / "worlds").glob("*.yaml"))
+    assert _complete("pfc compare specs/quadruped.pf --world specs/worlds/") == \
+        [f"plain,specs/worlds/{w}" for w in worlds]
+    assert _complete("pfc compare specs/quadruped.pf --world specs/worlds/t_") == ["plain,specs/worlds/t_junction.yaml"]
+    offered = _complete("pfc check specs/")
+    assert {"plain,specs/quadruped.pf", "plain,specs/hexapod.pf", "plain,specs/wheeled.pf",
+            "plain,specs/worlds/"} <= set(offered) and not any(".yaml" in o for o in offered)
+    assert _complete("pfc check spe") == ["file,spe"]        # only a folder: the shell's own path completion
+    assert _complete("pfc graph specs/quadruped.pf --module ") == ["plain,Avoid", "plain,Compass", "plain,LMnavi",
+                                                                   "plain,modes"]
+
+
+def test_help_shows_whole_descriptions_examples_and_the_version():
+    r = run_pfc("--help")
+    commands = r.stdout.split("Commands:")[1]
+    assert "..." not in commands and "…" not in commands
+    names = [line.split()[0] for line in commands.strip().splitlines()]
+    assert {"check", "init", "sim", "graph", "compile", "deploy", "explain"} <= set(names)
+    for name in names:
+        text = run_pfc(name, "--help").stdout
+        assert re.search(r"^ +(\w+: +)?(pfc|python -m) ", text, re.M), f"`pfc {name} --help` has no example"
+    from pfc import __version__
+    assert run_pfc("-V").stdout == run_pfc("--version").stdout == f"pfc, version {__version__}\n"

@@ -642,3 +642,73 @@ def test_hardware_in_the_loop_says_why_when_the_package_will_not_run(tmp_path):
     done = subprocess.run(base[:-3] + ["--trace", str(tmp_path / "t.jsonl"), "--max-time", "1"], cwd=ROOT,
                           capture_output=True, text=True, timeout=120)
     assert done.returncode == 2 and "--trace goes with --run PACKAGE" in done.stderr, done.stderr
+
+
+# ---------------------------------------------------------------- calibration kinds (issue 16)
+
+def paper_tables():
+    """The compiled quadruped's tables: 8 distances in 10 .. 80 cm, a compass, 7 receivers."""
+    sys.path.insert(0, str(ROOT / "generated"))
+    from quadruped import tables
+    return tables
+
+
+def calibrated_dist(calibration, counts):
+    from pfc.runtime.drivers import calibrate
+    profile = {"sensors": {"frame": ["dist", "heading", "ir"]},
+               "calibration": {"dist": calibration, "heading": {"scale": 45, "offset": 0}}}
+    return calibrate(profile, paper_tables(), [str(c) for c in counts] + ["0"] + ["-"] * 7)["dist"]
+
+
+LINEAR = {"kind": "linear", "scale": 0.5, "offset": 3, "max_count": 150}
+TABLE = {"kind": "table", "points": [[190, 10], [107, 30], [75, 80]]}      # the GP2D02's, measured by hand
+
+
+def test_a_linear_calibration_is_scale_times_count_plus_offset():
+    # 0.5 * 20 + 3 = 13; * 40 + 3 = 23; * 100 + 3 = 53; * 150 + 3 = 78 (max_count); * 14 + 3 = 10
+    # count 1: 3.5 cm, nearer than the range's 10: the minimum
+    assert calibrated_dist(LINEAR, [20, 40, 100, 150, 14, 1, 20, 20]) == [13, 23, 53, 78, 10, 10, 13, 13]
+
+
+def test_a_table_calibration_interpolates_between_its_points_in_either_order():
+    # on a point: its cm; 150 between 190 (10 cm) and 107 (30): 10 + 20 * 40 / 83 = 19.6386 cm;
+    # 91 between 107 (30) and 75 (80): 30 + 50 * 16 / 32 = 55 cm; 80: 30 + 50 * 27 / 32 = 72.1875
+    expected = [10, 30, 80, 19.6386, 55, 72.1875, 10, 80]
+    for points in (TABLE["points"], TABLE["points"][::-1]):
+        got = calibrated_dist({"kind": "table", "points": points}, [190, 107, 75, 150, 91, 80, 190, 75])
+        assert got == pytest.approx(expected, abs=1e-4), points
+
+
+@pytest.mark.parametrize("calibration, count", [
+    (LINEAR, 0), (LINEAR, -1), (LINEAR, 151), (LINEAR, 999999999),     # fault codes; above max_count
+    (TABLE, 0), (TABLE, -1), (TABLE, 74), (TABLE, 191), (TABLE, 999999999),   # outside the table's counts
+    ({"kind": "linear", "scale": -1, "offset": 50, "max_count": 255}, 60),     # calibrates to -10 cm
+], ids=lambda v: str(v) if isinstance(v, int) else v["kind"])
+def test_a_count_a_calibration_has_no_distance_for_refuses_the_frame(calibration, count):
+    from pfc.runtime.drivers import FrameError
+    with pytest.raises(FrameError, match=rf"`dist\[3\]` count {count} is no distance"):
+        calibrated_dist(calibration, [107 if calibration is TABLE else 40] * 3 + [count] + [100] * 4)
+
+
+def test_the_emulators_counts_calibrate_back_to_the_distance_it_measured():
+    """The emulator inverts the table; a count is whole, so the round trip is off by at most half
+    a count's worth of cm in the segment: 0.5 * 20 / 83 = 0.120 cm from 10 to 30 cm, 0.5 * 50 / 32
+    = 0.781 cm from 30 to 80 cm. Beyond the table the sensor saturates at its last point."""
+    from types import SimpleNamespace
+
+    from pfc.sim.emulate import Emulator
+    tables = paper_tables()
+    profile = {"sensors": {"frame": ["dist", "heading", "ir"]},
+               "calibration": {"dist": TABLE, "heading": {"scale": 45, "offset": 0}}}
+    board = SimpleNamespace(profile=profile, t=tables)
+    for tenth in range(100, 801):
+        true = [tenth / 10] * 8
+        fields = Emulator.raw_fields(board, {"dist": true, "heading": 90, "ir": [None] * 7})
+        got = calibrated_dist(TABLE, fields[:8])[0]
+        bound = 0.5 * 20 / 83 if true[0] <= 30 else 0.5 * 50 / 32
+        assert abs(got - true[0]) <= bound + 1e-9, (true[0], fields[0], got)
+    far = Emulator.raw_fields(board, {"dist": [81.0, 5.0] + [40.0] * 6, "heading": 90, "ir": [None] * 7})
+    assert far[:2] == ["75", "190"]                       # the table's ends: counts the controller reads
+    assert Emulator.raw_fields(SimpleNamespace(profile=dict(profile, calibration=dict(
+        profile["calibration"], dist=LINEAR)), t=tables), {"dist": [3.4, 53, 500] + [40] * 5, "heading": 0,
+                                                           "ir": [None] * 7})[:3] == ["1", "100", "150"]

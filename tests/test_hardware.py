@@ -55,7 +55,7 @@ def test_bad_profiles_get_positioned_errors(tmp_path, text, line, col, message):
     path = write(tmp_path, text, "hw.yaml")
     r = run_pfc("hardware", path, "--spec", SPEC)
     assert r.returncode == 1 and "Traceback" not in r.stderr
-    assert f"{path}:{line}:{col}: error: {message}" in r.stderr, r.stderr
+    assert re.search(rf"{re.escape(path)}:{line}:{col}: error\[Y\d{{4}}\]: {re.escape(message)}", r.stderr), r.stderr
 
 
 def test_a_good_profile_becomes_the_json_the_robot_reads(tmp_path):
@@ -107,7 +107,85 @@ def test_the_period_the_run_loop_would_use_is_checked_when_it_comes_from_the_spe
             "  heading: {scale: 45, offset: 0}\n", ""), "hw.yaml")
         r = run_pfc("hardware", hw, "--spec", spec)
         assert r.returncode == 1 and "Traceback" not in r.stderr
-        assert f"error: period_ms: the spec's period of {period} ms is not a control period" in r.stderr, r.stderr
+        assert f"error[Y0504]: period_ms: the spec's period of {period} ms is not a control period" in r.stderr, \
+            r.stderr
         tables = SimpleNamespace(SENSORS=(("dist", "distance", 3, None, None),), PERIOD_MS=period)
         with pytest.raises(ValueError, match=f"the spec's period of {period} ms is not a control period"):
             load_profile(hw, tables)
+
+
+# issue 16: two more calibration kinds for distance sensors, `kind: linear` and `kind: table`
+INVERSE = "dist: {a: 2034, b: 50, c: 4.5}"
+TABLE = "dist: {kind: table, points: [[190, 10], [107, 30], [75, 80]]}"
+
+
+@pytest.mark.parametrize("calibration, at, message, hint", [
+    (TABLE.replace("[75, 80]", "[120, 80]"), "[120, 80]", "calibration.dist.points[2]: the count 120 does not continue "
+     "the falling counts before it", "each strictly rise or strictly fall from point to point (points[1] is [107, 30.0])"),
+    (TABLE.replace("[107, 30]", "[190, 30]"), "[190, 30]", "calibration.dist.points[1]: the count 190 is points[0]'s too",
+     "strictly rise or strictly fall"),
+    (TABLE.replace("[75, 80]", "[75, 20]"), "[75, 20]", "calibration.dist.points[2]: the distance 20 cm does not "
+     "continue the rising distances before it", "strictly rise or strictly fall"),
+    (TABLE.replace("[75, 80]", "[0, 80]"), "[0, 80]", "calibration.dist.points[2]: count 0 is a sensor-fault code",
+     "a table's counts are 1 or more"),
+    (TABLE.replace("[[190, 10], [107, 30], [75, 80]]", "[[190, 10]]"), "[[", "calibration.dist.points: expected at "
+     "least 2 entries, not 1", None),
+    (INVERSE.replace("{a: 2034", "{kind: tabel, a: 2034"), "tabel", "calibration.dist.kind: no calibration kind `tabel`",
+     "did you mean `table`?"),
+    ("dist: {kind: linear, scale: 0, max_count: 255}", "0", "calibration.dist.scale: a scale of 0", "cm per count"),
+    ("dist: {kind: linear, scale: 1, max_count: 0}", "0}", "calibration.dist.max_count: 0 is not a largest count",
+     "the largest count the sensor sends"),
+    ("dist: {kind: linear, scale: 1}", "{", "calibration.dist: missing key `max_count`", None),
+])
+def test_a_bad_table_or_linear_calibration_is_said_at_its_place_with_a_hint(tmp_path, calibration, at, message, hint):
+    path = write(tmp_path, GOOD.replace(INVERSE, calibration), "hw.yaml")
+    r = run_pfc("hardware", path, "--spec", SPEC)
+    assert r.returncode == 1 and "Traceback" not in r.stderr
+    col = len("  ") + calibration.index(at) + 1                 # the line is `  dist: {...}`, line 16
+    head, source, caret, *rest = r.stderr.split(f"{path}:16:{col}: error", 1)[1].splitlines()
+    assert message in head and source.strip() == calibration and caret.index("^") == len("  ") + col - 1, r.stderr
+    assert (hint in rest[0]) if hint else not rest[0].strip().startswith("hint:"), r.stderr
+
+
+@pytest.mark.parametrize("calibration, expected", [
+    (TABLE, {"kind": "table", "points": [[190, 10], [107, 30], [75, 80]]}),
+    ("dist: {kind: linear, scale: 1, max_count: 400}", {"kind": "linear", "scale": 1, "max_count": 400}),
+    ("dist: {kind: inverse, a: 2034, b: 50, c: 4.5}", {"kind": "inverse", "a": 2034, "b": 50, "c": 4.5}),
+])
+def test_a_linear_or_table_profile_becomes_json_the_robot_accepts(tmp_path, calibration, expected):
+    from types import SimpleNamespace
+
+    from pfc.runtime.drivers import load_profile
+    out = tmp_path / "hw.json"
+    r = run_pfc("hardware", write(tmp_path, GOOD.replace(INVERSE, calibration), "hw.yaml"), "--spec", SPEC,
+                "-o", str(out))
+    assert r.returncode == 0, r.stderr
+    profile = json.loads(out.read_text())
+    assert profile["calibration"]["dist"] == expected
+    tables = SimpleNamespace(SENSORS=(("dist", "distance", 8, None, None), ("heading", "compass", 1, None, None),
+                                      ("ir", "landmark", 7, None, None)), PERIOD_MS=200)
+    assert load_profile(str(out), tables) == profile            # what the robot's run loop accepts
+
+
+@pytest.mark.parametrize("calibration, message", [
+    ({"kind": "table", "points": [[190, 10], [107, 30], [120, 80]]},
+     "`calibration.dist.points[2]`: the count 120 does not continue the falling counts before it"),
+    ({"kind": "table", "points": [[190, 10], [-1, 80]]}, "`calibration.dist.points[1]`: count -1 is a sensor-fault code"),
+    ({"kind": "table", "points": [[190, 10], [107, "far"]]}, "`calibration.dist.points[1]`: [107, 'far'] is not a "
+     "[count, cm] point"),
+    ({"kind": "table", "points": "190"}, "`calibration.dist.points`: a table needs at least 2 [count, cm] points"),
+    ({"kind": "linear", "scale": 1}, "`calibration.dist` needs max_count for the distance sensor (linear calibration)"),
+    ({"kind": "linear", "scale": 1, "max_count": True}, "`calibration.dist.max_count`: True is not a largest count"),
+    ({"kind": "cubic"}, "`calibration.dist.kind`: 'cubic' is not a calibration kind"),
+])
+def test_the_robot_refuses_the_same_tables_and_linear_calibrations(calibration, message):
+    """The robot reads JSON pfc did not check: drivers.limits() says the same, without positions."""
+    from types import SimpleNamespace
+
+    from pfc.runtime.drivers import check_profile
+    tables = SimpleNamespace(SENSORS=(("dist", "distance", 8, None, None),), PERIOD_MS=200)
+    profile = {"sensors": {"port": "loop://", "frame": ["dist"]}, "motors": {"port": "loop://"},
+               "calibration": {"dist": calibration}}
+    with pytest.raises(ValueError) as caught:
+        check_profile(profile, tables)
+    assert str(caught.value).startswith(message), caught.value

@@ -278,3 +278,41 @@ def test_a_decimal_in_a_place_for_a_whole_number_is_a_syntax_error(tmp_path):
     _, diagnostics, _ = parse_text(MINI.replace("potential -10 .. 10", "potential -10 .. 10.5"), "t.pf")
     [d] = diagnostics
     assert d.span.line == 5 and d.message.startswith("unexpected")
+
+
+# issue 16: a number compared with a sensor gets the sensor's levels; `F: 3` gets the syntax
+SONAR = """\
+sensor sonar: distance[3] cm {
+    at 90 0 -90
+    guards L F R
+    levels { close < 20, ok < 50, far }   # near to far
+}
+group middle = sonar[1..2]
+module Avoid uses sonar {
+    state Blocked initial {
+        F 3, else 0
+        -> Free when GUARD
+    }
+}
+"""
+
+
+@pytest.mark.parametrize("guard, sensor", [("sonar[1] > 20", "sonar"), ("any sonar > 20", "sonar"),
+                                           ("all middle <= 20", "middle"), ("count(sonar == 20) >= 2", "sonar")])
+def test_a_number_compared_with_a_sensor_names_its_levels(guard, sensor):
+    _, diagnostics, _ = parse_text(SONAR.replace("GUARD", guard), "t.pf")
+    [d] = diagnostics
+    assert (d.code, d.message) == ("E0101", "unexpected `20`: expected a level name")
+    assert (d.span.line, d.span.column) == (10, 22 + guard.index("20"))
+    assert d.hint == f"`{sensor}` is compared with its levels, not with numbers: close, ok, far"
+
+
+def test_a_bearing_compared_with_a_number_still_wants_a_direction():
+    _, [d], _ = parse_text(SONAR.replace("GUARD", "bearing(ir) == 20"), "t.pf")
+    assert d.message == "unexpected `20`: expected a direction name" and d.hint is None
+
+
+def test_a_colon_after_a_direction_gets_the_syntax():
+    _, [d], _ = parse_text(SONAR.replace("F 3, else 0", "F: 3, else 0").replace("GUARD", "sonar[1] >= far"), "t.pf")
+    assert (d.span.line, d.span.column, d.code) == (9, 10, "E0101")
+    assert d.hint == "there is no colon between a name and its value: `F 3`, not `F: 3`"

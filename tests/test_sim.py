@@ -2,6 +2,7 @@
 and the robot driven by the compiled package itself."""
 
 import json
+import re
 
 import pytest
 
@@ -149,7 +150,7 @@ def test_a_world_that_is_not_utf8_gets_the_bad_bytes_position(tmp_path):
     path = tmp_path / "w.yaml"
     path.write_bytes(b"size: [100, 100]\nlandmarks: []\nname: caf\xe9\n")
     r = run_pfc("sim", "specs/quadruped.pf", "--world", str(path), "--headless")
-    assert r.returncode == 1 and f"{path}:3:10: error: the file is not UTF-8 text (byte 0xe9)" in r.stderr
+    assert r.returncode == 1 and f"{path}:3:10: error[E0002]: the file is not UTF-8 text (byte 0xe9)" in r.stderr
 
 
 def test_yaml_numbers_in_every_form_yaml_allows(tmp_path):
@@ -168,7 +169,8 @@ def test_bad_worlds_get_positioned_errors(tmp_path, text, line, col, message):
     got = [(d.span.line, d.span.column, d.message) for d in e.value.diagnostics]
     assert any(g[:2] == (line, col) and g[2].startswith(message) for g in got), got
     r = run_pfc("sim", "specs/quadruped.pf", "--world", path, "--headless")
-    assert r.returncode == 1 and f"{path}:{line}:{col}: error:" in r.stderr and "Traceback" not in r.stderr
+    assert r.returncode == 1 and re.search(rf"{re.escape(path)}:{line}:{col}: error\[Y\d{{4}}\]:", r.stderr)
+    assert "Traceback" not in r.stderr
 
 
 def test_compare_runs_both_arbiters_the_same_with_one_or_two_jobs(tmp_path):
@@ -254,7 +256,7 @@ def test_bad_mission_files_get_positioned_errors(tmp_path, text, line, col, mess
     r = run_pfc("sim", "specs/quadruped.pf", "--world", "specs/worlds/paper_corridor.yaml", "--headless",
                 "--mission", str(path))
     assert r.returncode == 1 and "Traceback" not in r.stderr
-    assert f"{path}:{line}:{col}: error: " in r.stderr and message in r.stderr, r.stderr
+    assert re.search(rf"{re.escape(path)}:{line}:{col}: error(\[Y\d{{4}}\])?: ", r.stderr) and message in r.stderr, r.stderr
 
 
 def test_a_leg_without_a_bearing_is_a_positioned_warning_and_an_error_under_strict(tmp_path):
@@ -267,13 +269,13 @@ def test_a_leg_without_a_bearing_is_a_positioned_warning_and_an_error_under_stri
     assert w.message == "mission.route[2]: the leg 2-3 has no bearing: on it the compass points nowhere"
     base = ["sim", "specs/quadruped.pf", "--world", path, "--headless", "--json", "--max-time", "1"]
     plain = run_pfc(*base)
-    assert plain.returncode == 0 and f"{path}:5:17: warning: mission.route[2]: the leg 2-3" in plain.stderr
+    assert plain.returncode == 0 and f"{path}:5:17: warning[Y0406]: mission.route[2]: the leg 2-3" in plain.stderr
     strict = run_pfc(*base, "--strict")
     assert strict.returncode == 1 and "errors under --strict" in strict.stderr
     # a mission file is judged the same way, at its own lines
     mission = write(tmp_path, "route: [1, 3]\n", "m.yaml")
     r = run_pfc(*base, "--mission", mission)
-    assert f"{mission}:1:12: warning: route[1]: the leg 1-3 has no bearing" in r.stderr
+    assert f"{mission}:1:12: warning[Y0406]: route[1]: the leg 1-3 has no bearing" in r.stderr
 
 
 def test_the_metrics_say_how_the_run_ended(package):

@@ -194,7 +194,7 @@ def test_replay_of_a_damaged_trace_says_where_before_drawing(tmp_path):
     bad = tmp_path / "not-a-trace.jsonl"
     bad.write_text("hello\n")
     r = subprocess.run(pfc_command() + ["replay", str(bad)], capture_output=True, text=True)
-    assert r.returncode == 1 and f"{bad}:1:1: error: not a pfc trace" in r.stderr
+    assert r.returncode == 1 and f"{bad}:1:1: error[T0101]: not a pfc trace" in r.stderr
 
 
 @pytest.fixture(scope="module")

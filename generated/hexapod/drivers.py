@@ -20,7 +20,7 @@ import sys
 import threading
 import time
 
-from . import protocol
+from . import protocol, tick
 
 STOP = "Stop"
 
@@ -116,30 +116,84 @@ def limits(profile: dict, spec_period_ms: float | None) -> list[tuple[tuple, str
                         "a frame arrives once a period: the watchdog would stop a healthy robot; "
                         f"e.g. {min(3 * period, WATCHDOG_MAX_MS):g}"))
     for name, cal in (profile.get("calibration") or {}).items():
-        if not isinstance(cal, dict):
-            continue
-        if "scale" in cal:
-            scale = cal["scale"]
-            if not (number(scale) and 0 < scale <= 360 and abs(360 / scale - round(360 / scale)) < 1e-9):
-                out.append((("calibration", name, "scale"), f"a compass scale of {shown(scale)} degrees makes no sectors",
-                            "the degrees per sector, dividing 360: 45 for the RDCM-802's 8 directions"))
-        for key in ("a", "b", "c", "offset"):
-            if key in cal and not number(cal[key]):
-                out.append((("calibration", name, key), f"{shown(cal[key])} is not a finite number", None))
-        for key, why in (("b", "the sensor-fault counts 0 and -1 would calibrate as distances"),
-                         ("c", "any count, however large (noise), would calibrate as a distance")):
-            if key in cal and number(cal[key]) and cal[key] < 0:
-                out.append((("calibration", name, key), f"{key} = {cal[key]:g} is negative: {why}",
-                            "cm = a / (count - b) - c with b >= 0 and c >= 0, as the GP2D02's fit has"))
-        if "a" in cal and number(cal["a"]) and cal["a"] <= 0:
-            out.append((("calibration", name, "a"), f"a = {cal['a']:g}: the count would rise with distance",
-                        "cm = a / (count - b) - c with a > 0, as the GP2D02's count falls as distance grows"))
+        if isinstance(cal, dict):
+            out += [(("calibration", name, *where), message, hint)
+                    for where, message, hint in calibration_limits(cal, number, shown)]
     return out
+
+
+DISTANCE_KINDS = ("inverse", "linear", "table")    # a distance calibration's `kind`; inverse when none is given
+FAULT_WHY = "the sensor-fault counts 0 and -1 would calibrate as distances"
+
+
+def calibration_limits(cal: dict, number, shown) -> list[tuple[tuple, str, str | None]]:
+    """(key path within the calibration, problem, hint) for one sensor's calibration. A `scale`
+    without a `kind` is a compass's; anything else a distance sensor's."""
+    kind = cal.get("kind", "inverse")
+    if kind not in DISTANCE_KINDS:
+        return [(("kind",), f"{shown(kind)} is not a calibration kind",
+                 "inverse (the default: cm = a / (count - b) - c), linear or table")]
+    keys = {"inverse": ("a", "b", "c", "offset"), "linear": ("scale", "offset"), "table": ()}[kind]
+    out = [((key,), f"{shown(cal[key])} is not a finite number", None)
+           for key in keys if key in cal and not number(cal[key])]
+    if kind == "table":
+        return out + table_limits(cal.get("points"), number, shown)
+    if kind == "linear":
+        if "scale" in cal and number(cal["scale"]) and cal["scale"] == 0:
+            out.append((("scale",), "a scale of 0 makes every count the same distance",
+                        "cm per count: 1 for a sensor that reports centimetres"))
+        top = cal.get("max_count")
+        if "max_count" in cal and not (top.__class__ is int and top >= 1):
+            out.append((("max_count",), f"{shown(top)} is not a largest count",
+                        "the largest count the sensor sends, a whole number >= 1: e.g. 255 for an 8-bit count"))
+        return out
+    if "scale" in cal and "kind" not in cal:
+        scale = cal["scale"]
+        if not (number(scale) and 0 < scale <= 360 and abs(360 / scale - round(360 / scale)) < 1e-9):
+            out.append((("scale",), f"a compass scale of {shown(scale)} degrees makes no sectors",
+                        "the degrees per sector, dividing 360: 45 for the RDCM-802's 8 directions"))
+    for key, why in (("b", FAULT_WHY), ("c", "any count, however large (noise), would calibrate as a distance")):
+        if key in cal and number(cal[key]) and cal[key] < 0:
+            out.append(((key,), f"{key} = {cal[key]:g} is negative: {why}",
+                        "cm = a / (count - b) - c with b >= 0 and c >= 0, as the GP2D02's fit has"))
+    if "a" in cal and number(cal["a"]) and cal["a"] <= 0:
+        out.append((("a",), f"a = {cal['a']:g}: the count would rise with distance",
+                    "cm = a / (count - b) - c with a > 0, as the GP2D02's count falls as distance grows"))
+    return out
+
+
+def table_limits(points, number, shown) -> list[tuple[tuple, str, str | None]]:
+    """The problems of a table's [count, cm] points: at least two, whole counts >= 1, distances
+    >= 0, and both strictly rising or falling (one count per distance, so the table inverts)."""
+    if not isinstance(points, list) or len(points) < 2:
+        return [(("points",), "a table needs at least 2 [count, cm] points", None)]
+    for j, p in enumerate(points):
+        if not (isinstance(p, list) and len(p) == 2 and p[0].__class__ is int and number(p[1])):
+            return [((f"points[{j}]",), f"{shown(p)} is not a [count, cm] point",
+                     "a whole count and the distance it was measured at, in cm")]
+        if p[0] < 1:
+            return [((f"points[{j}]",), f"count {p[0]} is a sensor-fault code, not a reading: {FAULT_WHY}",
+                     "a table's counts are 1 or more")]
+        if p[1] < 0:
+            return [((f"points[{j}]",), f"{p[1]:g} cm is no distance", "a table's distances are 0 cm or more")]
+    for column, what in ((0, "count"), (1, "distance")):
+        rising = points[1][column] > points[0][column]
+        for j in range(1, len(points)):
+            here, before = points[j][column], points[j - 1][column]
+            if here == before or (here > before) != rising:
+                said = f"the {what} {here:g}" + (" cm" if column else "")
+                return [((f"points[{j}]",), f"{said} is points[{j - 1}]'s too" if here == before else
+                         f"{said} does not continue the {'rising' if rising else 'falling'} {what}s before it",
+                         "a table's counts and distances each strictly rise or strictly fall from point to point "
+                         f"(points[{j - 1}] is {points[j - 1]})")]
+    return []
 
 
 BAUDS = (1200, 2400, 4800, 9600, 19200, 38400, 57600, 115200, 230400, 460800, 921600)
 DEFAULT_BAUD = 38400
-CALIBRATION_KEYS = {"distance": ("a", "b", "c"), "compass": ("scale",)}
+# the keys each calibration needs: a distance sensor's by its `kind`, a compass's
+CALIBRATION_KEYS = {"inverse": ("a", "b", "c"), "linear": ("scale", "max_count"), "table": ("points",),
+                    "compass": ("scale",)}
 
 
 def load_profile(path: str, tables=None) -> dict:
@@ -172,9 +226,13 @@ def check_profile(profile, tables=None) -> dict:
             raise ValueError(f"`sensors.frame` must list each of the controller's sensors once: {', '.join(kinds)}")
         for name, kind in kinds.items():
             cal = calibration.get(name)
-            missing = [k for k in CALIBRATION_KEYS.get(kind, ()) if not isinstance(cal, dict) or k not in cal]
+            form = cal.get("kind", "inverse") if kind == "distance" and isinstance(cal, dict) else kind
+            if kind == "compass" and isinstance(cal, dict) and "kind" in cal:
+                raise ValueError(f"`calibration.{name}`: a compass calibration has no `kind`, only scale and offset")
+            missing = [k for k in CALIBRATION_KEYS.get(form, ()) if not isinstance(cal, dict) or k not in cal]
             if missing:
-                raise ValueError(f"`calibration.{name}` needs {', '.join(missing)} for the {kind} sensor")
+                raise ValueError(f"`calibration.{name}` needs {', '.join(missing)} for the {kind} sensor"
+                                 + (f" ({form} calibration)" if kind == "distance" and form != "inverse" else ""))
     problems = limits(profile, tables.PERIOD_MS if tables is not None else None)
     if problems:
         path_, message, hint = problems[0]
@@ -448,6 +506,32 @@ def integer(field: str) -> int:
     return int(field)
 
 
+def distance(cal: dict, raw: int) -> float | None:
+    """cm for a distance count by its calibration, or None where it has none: at or below `b`
+    (inverse), below 1 or above `max_count` (linear), outside the table's counts (table). So
+    the sensor-fault counts 0 and -1 are no distance in any kind (limits() keeps a table's
+    counts at 1 or more). A table is searched by halves: a few steps per element each tick."""
+    kind = cal.get("kind")
+    if kind is None or kind == "inverse":
+        return cal["a"] / (raw - cal["b"]) - cal["c"] if raw > cal["b"] else None
+    if kind == "linear":
+        return cal["scale"] * raw + cal.get("offset", 0) if 0 < raw <= cal["max_count"] else None
+    points = cal["points"]
+    first, last = points[0][0], points[-1][0]
+    rising = first < last
+    if not (first <= raw <= last if rising else last <= raw <= first):
+        return None
+    lo, hi = 0, len(points) - 1
+    while hi - lo > 1:                     # the segment [lo, hi] whose counts hold raw
+        mid = (lo + hi) // 2
+        if (points[mid][0] <= raw) == rising:
+            lo = mid
+        else:
+            hi = mid
+    (c0, d0), (c1, d1) = points[lo], points[hi]
+    return d0 + (d1 - d0) * (raw - c0) / (c1 - c0)
+
+
 def calibrate(profile: dict, tables, fields) -> dict:
     """Readings keyed by sensor name, in real units, from an S frame's fields; FrameError when
     the frame is not a whole set of valid readings.
@@ -456,11 +540,11 @@ def calibrate(profile: dict, tables, fields) -> dict:
     into what the sensor missed, read as near it turns the robot away from nothing. So a frame
     with one invalid element is refused whole, and the run loop stops the robot until a valid
     frame arrives. Invalid: a wrong number of fields; a number field that is not an optional `-`
-    and 1 to 9 digits; a distance count at or below the calibration's `b` (the sensor-fault codes
-    0 and -1 among them) or one that calibrates below 0 cm; a compass value outside its sectors; a
-    receiver field that is not `-`, `W<id>` or `S<id>`. A valid distance beyond the sensor's
-    `range` reads its maximum + 1 (far: the sensor cannot tell more), nearer than the range's
-    minimum it reads the minimum."""
+    and 1 to 9 digits; a distance count its calibration has no distance for (`distance`: the
+    sensor-fault codes 0 and -1 are none) or one that calibrates below 0 cm; a compass value
+    outside its sectors; a receiver field that is not `-`, `W<id>` or `S<id>`. A valid distance
+    beyond the sensor's `range` reads its maximum + 1 (far: the sensor cannot tell more), nearer
+    than the range's minimum it reads the minimum."""
     kinds = {name: (k, kind, count) for k, (name, kind, count, _, _) in enumerate(tables.SENSORS)}
     frame = profile["sensors"]["frame"]
     expected = sum(kinds[name][2] if kinds[name][1] != "compass" else 1 for name in frame)
@@ -475,10 +559,10 @@ def calibrate(profile: dict, tables, fields) -> dict:
             values = []
             for j, field in enumerate(fields[i:i + count]):
                 raw = integer(field)
-                d = cal["a"] / (raw - cal["b"]) - cal["c"] if raw > cal["b"] else -1.0
-                if not d >= 0:
+                d = distance(cal, raw)
+                if d is None or d < 0:
                     raise FrameError(f"`{name}[{j}]` count {raw} is no distance (calibrated: "
-                                     f"{'none' if raw <= cal['b'] else f'{d:.1f} cm'})")
+                                     f"{'none' if d is None else f'{d:.1f} cm'})")
                 values.append(float(hi + 1) if d > hi else max(d, float(lo)))   # cm are floats
             out[name] = values
             i += count
@@ -716,7 +800,7 @@ class RunLoop:
                 "period_s": self.period, "watchdog_s": self.deadline,
                 "ports": {"sensors": self.sensors.url, "motors": self.motors.url},
                 "sensors": [[name, kind, count] for name, kind, count, *_ in t.SENSORS],
-                "directions": list(t.DIRECTIONS), "modules": list(t.MODULES)}
+                "directions": list(t.DIRECTIONS), "modules": list(t.MODULES), "levels": tick.distance_levels(t)}
 
     def run(self, max_ticks: int | None = None) -> None:
         self.write_log(self.log_header())

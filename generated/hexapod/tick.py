@@ -149,6 +149,13 @@ def classify(name, values, count, thresholds):
     return tuple(levels)
 
 
+def distance_levels(t) -> dict:
+    """Each distance sensor's thresholds and level names (from the tables `t`): what a trace or
+    a log carries so that a viewer shows each reading's level as the controller saw it."""
+    return {s[0]: {"thresholds": list(s[3]), "names": list(names)}
+            for s, names in zip(t.SENSORS, t.LEVEL_NAMES) if s[1] == "distance"}
+
+
 def compass_degrees(name, r) -> int:
     """A compass reading in whole degrees, 0 .. 359."""
     if r.__class__ not in NUMBERS or not finite(r):

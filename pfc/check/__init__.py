@@ -6,26 +6,59 @@ resolve has no meaningful graph, and a spec with errors cannot be compiled to be
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
+
 from .. import model as m
 from ..diagnostics import Diagnostic
 from .graph import check as graph
 from .semantic import check as semantic
 
 
+@dataclass
+class Report:
+    """What a check established, for `pfc check`'s summary of a clean spec."""
+    machines: int = 0                  # state machines (and the mode machine) found sound
+    asserts: list = field(default_factory=list)      # `assert S only -> ...` that held, as declared
+    exhaustive: bool = False           # the exhaustive checks ran to the end
+    exclusive: bool = False            # ... and found no two transitions of one priority that both fire
+    situations: int = 0                # (state, reading) pairs the guard checks covered
+    configurations: int = 0            # reachable (mode, module states, ...) configurations
+    per_module: bool = False
+    properties: list = field(default_factory=list)   # spec properties proved, as declared
+    body: bool = False                 # every direction's path is seen by an element forbidding it
+
+
 def check_spec(spec: m.Spec, exhaustive: bool = True) -> list[Diagnostic]:
-    """Every diagnostic for a loaded spec, errors and warnings, in source order.
+    """Every diagnostic for a loaded spec, errors and warnings, in source order."""
+    return check_report(spec, exhaustive)[0]
+
+
+def check_report(spec: m.Spec, exhaustive: bool = True) -> tuple[list[Diagnostic], Report]:
+    """As check_spec, with what the checks that passed established.
 
     The exhaustive checks (pfc.check.verify) and the body check (pfc.check.body) run on a
     spec with no other errors: they compile it, so names must resolve and machines must be
     sound first.
     """
+    report = Report()
     found = semantic(spec)
     if not any(d.is_error for d in found):
         found += graph(spec)
+        report.machines = sum(not x.stateless for x in spec.modules) + bool(spec.modes)
+        report.asserts = [f"{x.name}: {a.state} only -> {', '.join(a.targets)}" for x in spec.modules
+                          for a in x.asserts]
     if exhaustive and not any(d.is_error for d in found):
         from ..codegen.lower import lower
         from . import body
         from .verify import verify
-        found += verify(spec)[0]
-        found += body.check(spec, lower(spec))
-    return sorted(found, key=Diagnostic.sort_key)
+        diagnostics, stats = verify(spec)
+        found += diagnostics
+        report.exhaustive = not any(d.code == "W0502" for d in diagnostics)
+        report.exclusive = report.exhaustive and not any(d.code == "W0501" for d in diagnostics)
+        report.situations, report.configurations = stats.represented, stats.configurations
+        report.per_module, report.properties = stats.per_module, stats.proved
+        low = lower(spec)
+        blind = body.check(spec, low)
+        found += blind
+        report.body = not blind and bool(body.elements(spec, low))
+    return sorted(found, key=Diagnostic.sort_key), report

@@ -379,5 +379,6 @@ def check(spec: m.Spec, low: Lowered) -> list[Diagnostic]:
             WARNING, f"direction {name}: the body can hit an obstacle within one period that no element "
                      f"forbidding {name} sees ({seen_by} forbid it)",
             where, "the collision properties are proved over sensor levels; here the sensors do not "
-                   "cover the body's path (docs/language.md, \"The body check\")", tuple(notes)))
+                   "cover the body's path (docs/language.md, \"The body check\")", tuple(notes),
+            code="W0503"))
     return out

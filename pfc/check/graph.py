@@ -37,7 +37,7 @@ def _check_machine(kind: str, owner: str, states, out: list[Diagnostic]) -> None
         if s.name not in reachable:
             out.append(Diagnostic(ERROR, f"{kind} `{s.name}` of {owner} can never be reached from "
                                          f"`{initial.name}`", s.span,
-                                  "add a transition into it, or remove it"))
+                                  "add a transition into it, or remove it", code="E0501"))
     condensed = nx.condensation(g)
     for component in nx.topological_sort(condensed):
         members = condensed.nodes[component]["members"]
@@ -55,7 +55,7 @@ def _check_machine(kind: str, owner: str, states, out: list[Diagnostic]) -> None
             names = ", ".join(f"`{s.name}`" for s in nodes)
             message = f"{kind}s {names} of {owner} form a trap with no way back to `{initial.name}`"
         out.append(Diagnostic(ERROR, message, first.span,
-                              "add a transition out, or mark it `final` if the robot is meant to stay"))
+                              "add a transition out, or mark it `final` if the robot is meant to stay", code="E0502"))
 
 
 def check(spec: m.Spec) -> list[Diagnostic]:

@@ -79,9 +79,10 @@ class Stats:
     per_module: bool = False   # reachability taken module by module (too many configurations)
     counterexamples: list = None   # one dict per failed property, replayable (see `replay`, "trace")
     ticks: int = 0             # compiled-controller ticks run to confirm counterexamples
+    proved: list = None        # the properties that hold, as declared (`pfc check` reports them)
 
     def __post_init__(self):
-        self.counterexamples = []
+        self.counterexamples, self.proved = [], []
 
 
 MAX_STEPS = 300_000         # abstract successor expansions and guard evaluations, or property combinations, at most
@@ -730,7 +731,7 @@ class _Verifier:
             notes.append("not reproduced by the compiled controller: the reachability analysis "
                          "over-approximates, so this situation may not arise")
         return Diagnostic(ERROR, f"property fails: {_describe(case['property'])}", case["property"].span,
-                          "the selected direction breaks it in a reachable situation", tuple(notes))
+                          "the selected direction breaks it in a reachable situation", tuple(notes), code="E0504")
 
     def show_levels(self, chosen):
         parts = []
@@ -771,6 +772,8 @@ class _Verifier:
                 found = self.decide(i, prop, situations)
                 if found is not None:
                     self.out.append(found)
+                else:
+                    self.stats.proved.append(_describe(prop))
         except _TooBig as e:
             where = props[0].span if props else self.spec.modules[0].span
             self.out.append(Diagnostic(
@@ -778,7 +781,7 @@ class _Verifier:
                          f"of {len(self.spec.modules)} modules are too many, so the spec's properties are "
                          "not verified", where,
                 "the guard checks of each module above still hold; fewer modules switched on together "
-                "in a mode make the search smaller"))
+                "in a mode make the search smaller", code="W0502"))
         return self.out
 
     def situations(self):
@@ -802,13 +805,13 @@ class _Verifier:
                 WARNING, f"in state `{state.name}` of `{mod.name}`, the transitions to `{first.target}` and "
                          f"`{second.target}` can both fire, and neither has a higher priority",
                 second.span, "give one a higher `priority`, or make the guards exclusive",
-                (f"for example: {self.show_levels(chosen)} (the first in source order wins)",)))
+                (f"for example: {self.show_levels(chosen)} (the first in source order wins)",), code="W0501"))
         for (k, p), chosen in sorted(self.incomplete.items()):
             state = self.spec.modules[k].states[p]
             self.out.append(Diagnostic(
                 ERROR, f"state `{state.name}` is declared complete, but on some readings no transition fires",
                 state.span, "add a transition for them, or drop `complete`",
-                (f"for example: {self.show_levels(chosen)}",)))
+                (f"for example: {self.show_levels(chosen)}",), code="E0505"))
 
 
 _CMP = {"==": lambda a, b: a == b, "!=": lambda a, b: a != b, "<=": lambda a, b: a <= b,
@@ -1000,5 +1003,5 @@ def verify(spec: m.Spec, arbiter: str | None = None) -> tuple[list[Diagnostic], 
                                         f"state and sensor levels ({n:,} to try): too many to check "
                                         "exhaustively, so its guards and the spec's properties are not verified",
                                mod.span, "fewer elements or levels per sensor, or guards that compare "
-                               f"fewer levels, bring it under {MAX_READINGS:,}")], Stats()
+                               f"fewer levels, bring it under {MAX_READINGS:,}", code="W0502")], Stats()
     return v.run(arbiter), v.stats

@@ -25,7 +25,7 @@ import jinja2
 
 from .. import __version__
 from .. import model as m
-from ..util import abandoned, exchange, remove, scratch
+from ..util import abandoned, exchange, new_mode, remove, scratch
 from .lower import lower
 from .specialise import specialise
 
@@ -216,7 +216,7 @@ def write_package(files: dict[str, str], out_dir: str) -> None:
                 f.write(text)
                 f.flush()
                 os.fsync(f.fileno())
-        os.chmod(tmp, 0o755)
+        os.chmod(tmp, new_mode(0o777))          # mkdtemp made it 0700
         if not os.path.exists(out_dir):
             os.rename(tmp, out_dir)
         elif exchange(tmp, out_dir):            # one step: the old package is now in tmp

@@ -50,14 +50,15 @@ def _load_file(path: str, loaded: Loaded, files: list[m.SpecFile], chain: tuple[
     key = os.path.normpath(path)
     if key in chain:
         cycle = " -> ".join(chain[chain.index(key):] + (key,))
-        loaded.diagnostics.append(Diagnostic(ERROR, f"import cycle: {cycle}", at))
+        loaded.diagnostics.append(Diagnostic(ERROR, f"import cycle: {cycle}", at, code="E0003"))
         return None
     if any(os.path.normpath(f.path) == key for f in files):
         return None                               # imported twice: once is enough
     text, problem = read_text(path, "spec")
     if problem is not None:
         if at is not None:                        # say where it was imported from
-            problem = Diagnostic(ERROR, f"cannot import {printable(path)}: {problem.message.split(': ', 1)[-1]}", at)
+            problem = Diagnostic(ERROR, f"cannot import {printable(path)}: {problem.message.split(': ', 1)[-1]}", at,
+                                 code=problem.code)
         loaded.diagnostics.append(problem)
         return None
     loaded.sources[path] = normalise(text)     # what the columns of diagnostics count in
@@ -109,4 +110,4 @@ def _merge(files: list[m.SpecFile], diagnostics: list[Diagnostic]) -> m.Spec:
 
 def _twice(what: str, item, first) -> Diagnostic:
     where = f"{first.span.path}:{first.span.line}" if first.span else "elsewhere"
-    return Diagnostic(ERROR, f"{what} is declared twice", item.span, f"the first is at {where}")
+    return Diagnostic(ERROR, f"{what} is declared twice", item.span, f"the first is at {where}", code="E0211")

@@ -52,7 +52,7 @@ def parse_text(text: str, path: str) -> tuple[m.SpecFile | None, list[Diagnostic
             comments = [(t.line, t.column, str(t)) for t in _COMMENTS]
             break
         except UnexpectedInput as e:
-            diagnostics.append(_syntax_diagnostic(e, work, path))
+            diagnostics.append(_syntax_diagnostic(e, work, path, text))
             resume = _resync_offset(work, e)
             if resume is None or len(diagnostics) >= MAX_SYNTAX_ERRORS:
                 break
@@ -63,16 +63,17 @@ def parse_text(text: str, path: str) -> tuple[m.SpecFile | None, list[Diagnostic
     deep, long, keyword = _too_deep(tree)
     if deep is not None:
         return None, [Diagnostic(ERROR, f"this is nested more than {MAX_DEPTH} levels deep", _node_span(path, deep),
-                                 "split the guard, or name its parts with groups")], []
+                                 "split the guard, or name its parts with groups", code="E0105")], []
     if long is not None:
         return None, [Diagnostic(ERROR, f"this number has {len(long.lstrip('+-')):,} digits", _tok_span(path, long),
-                                 f"numbers in a spec have at most {MAX_DIGITS} digits")], []
+                                 f"numbers in a spec have at most {MAX_DIGITS} digits", code="E0105")], []
     # a keyword taken for a direction where the grammar let it be a name: in canonical order
     # the entry would come where it is a keyword, so `pfc fmt` could not print it back
     # (found by bench/fuzz: `... for 10 ticks always 1`)
     if keyword is not None:
         return None, [Diagnostic(ERROR, f"`{keyword}` is a keyword, not a direction", _tok_span(path, keyword),
-                                 "direction entries are `NAME value`, with a direction the robot declares")], []
+                                 "direction entries are `NAME value`, with a direction the robot declares",
+                                 code="E0107")], []
     try:
         items = _Build(path).transform(tree)
     except VisitError as e:       # a bug in _Build, never the user's input: say so plainly
@@ -91,7 +92,7 @@ def _bidi_warning(path: str, text: str, match: re.Match) -> Diagnostic:
     names = ", ".join(f"U+{ord(c):04X}" for c in match.group())
     return Diagnostic(WARNING, f"invisible bidirectional control character{'s' * (len(match.group()) > 1)} {names}",
                       m.Span(path, line, col, line, col + len(match.group())),
-                      "it can make this line display in another order than pfc reads it; delete it")
+                      "it can make this line display in another order than pfc reads it; delete it", code="W0101")
 
 
 def _too_deep(tree: Tree) -> tuple[Tree | None, Token | None, Token | None]:
@@ -189,19 +190,19 @@ def _describe(term: str, parser: Lark, role: str | None) -> str:
     return term.lower()
 
 
-def _context(e: UnexpectedToken) -> tuple[str | None, str | None]:
-    """The keyword of the innermost open block and the token before the error."""
+def _context(e: UnexpectedToken) -> tuple[str | None, list[Token], list]:
+    """The keyword of the innermost open block, the tokens before the error, and the parser's
+    value stack (tokens and reduced trees)."""
     try:
         stack = e.interactive_parser.parser_state.value_stack
     except AttributeError:
-        return None, None
+        return None, [], []
     flat: list[Token] = []
     for v in stack:
         if isinstance(v, Token):
             flat.append(v)
         elif isinstance(v, Tree):
             flat.extend(t for t in v.scan_values(lambda x: isinstance(x, Token)))
-    previous = str(flat[-1]) if flat else None
     depth = 0
     for i in range(len(flat) - 1, -1, -1):
         tok = str(flat[i])
@@ -211,13 +212,14 @@ def _context(e: UnexpectedToken) -> tuple[str | None, str | None]:
             if depth == 0:
                 for j in range(i - 1, -1, -1):
                     if str(flat[j]) in _NAME_ROLE or str(flat[j]) in ("robot", "sensor", "mode"):
-                        return str(flat[j]), previous
-                return None, previous
+                        return str(flat[j]), flat, stack
+                return None, flat, stack
             depth -= 1
-    return None, previous
+    return None, flat, stack
 
 
-def _syntax_diagnostic(e: UnexpectedInput, text: str, path: str) -> Diagnostic:
+def _syntax_diagnostic(e: UnexpectedInput, text: str, path: str, original: str) -> Diagnostic:
+    """`text` is what was parsed (earlier errors blanked out), `original` the whole file."""
     parser = grammar()
     if isinstance(e, UnexpectedCharacters):
         ch = text[e.pos_in_stream] if e.pos_in_stream < len(text) else ""
@@ -230,7 +232,7 @@ def _syntax_diagnostic(e: UnexpectedInput, text: str, path: str) -> Diagnostic:
         elif not ch.isascii():
             hint = "names are ASCII letters, digits and `_`"
         return Diagnostic(ERROR, f"unexpected character `{shown}`",
-                          m.Span(path, e.line, e.column, e.line, e.column + 1), hint)
+                          m.Span(path, e.line, e.column, e.line, e.column + 1), hint, code="E0102")
     assert isinstance(e, UnexpectedToken)
     tok = e.token
     unclosed = _unclosed_block(text, tok)
@@ -238,9 +240,11 @@ def _syntax_diagnostic(e: UnexpectedInput, text: str, path: str) -> Diagnostic:
         line, keyword, opened = unclosed
         return Diagnostic(ERROR, f"`{keyword}` starts a new declaration, but the `{{` opened at line "
                                  f"{opened} is not closed", m.Span(path, line, 1, line, len(keyword) + 1),
-                          f"add the missing `}}` before line {line}")
-    block, previous = _context(e)
-    role = _NAME_AFTER.get(previous or "") or _NAME_ROLE.get(block or "")
+                          f"add the missing `}}` before line {line}", code="E0104")
+    block, before, stack = _context(e)
+    previous = str(before[-1]) if before else None
+    compared = _compared(stack)
+    role = "a level name" if compared else _NAME_AFTER.get(previous or "") or _NAME_ROLE.get(block or "")
     try:
         acceptable = e.interactive_parser.accepts()   # exact, unlike LALR's merged `expected`
     except Exception:   # lark may fail to replay a broken state; fall back to its estimate
@@ -258,7 +262,7 @@ def _syntax_diagnostic(e: UnexpectedInput, text: str, path: str) -> Diagnostic:
         if opened > 0:
             hint = f"{opened} `{{` still open: is a `}}` missing?"
         return Diagnostic(ERROR, f"unexpected end of file: expected {words}",
-                          m.Span(path, line, col, line, col + 1), hint)
+                          m.Span(path, line, col, line, col + 1), hint, code="E0103")
     shown = str(tok)
     end = (tok.end_column or tok.column + len(shown)) if tok.end_line == tok.line else tok.column + 1
     hint = None
@@ -266,8 +270,44 @@ def _syntax_diagnostic(e: UnexpectedInput, text: str, path: str) -> Diagnostic:
         hint = "is a `}` missing before it?"
     elif shown in ("initial", "final") and block:
         hint = "`initial` and `final` go after the state's name: `state Name initial {`"
+    elif compared:
+        levels = _levels_of(original, compared)
+        hint = (f"`{compared}` is compared with its levels, not with numbers: "
+                + (", ".join(levels) if levels else "the names in its `levels { ... }`"))
+    elif shown == ":" and before and before[-1].type == "NAME" and block in _VALUE_BLOCKS:
+        hint = f"there is no colon between a name and its value: `{previous} 3`, not `{previous}: 3`"
     return Diagnostic(ERROR, f"unexpected `{shown[:40]}`: expected {words}",
-                      m.Span(path, tok.line, tok.column, tok.line, end), hint)
+                      m.Span(path, tok.line, tok.column, tok.line, end), hint, code="E0101")
+
+
+_CMP_TOKENS = ("==", "!=", "<=", ">=", "<", ">")
+_VALUE_BLOCKS = ("state", "always", "module", "directions", "body")   # `NAME value` entries
+
+
+def _compared(stack: list) -> str | None:
+    """The sensor or group that the comparison the error follows reads: `sonar` in `sonar[1] >`.
+    None unless the parser's stack ends in a selection and an operator (`bearing(x) ==`
+    compares a direction)."""
+    if len(stack) < 2 or str(stack[-1] if isinstance(stack[-1], Token) else
+                             next(stack[-1].scan_values(lambda v: isinstance(v, Token)), "")) not in _CMP_TOKENS:
+        return None
+    select = stack[-2]
+    return str(select.children[0]) if isinstance(select, Tree) and select.data == "select" else None
+
+
+def _levels_of(text: str, name: str) -> list[str]:
+    """The level names of sensor `name` (through a group of that name) as this file declares
+    them, read from the text: the file did not parse, so there is no model yet."""
+    group = re.search(r"^group\s+%s\s*=\s*([A-Za-z_]\w*)" % re.escape(name), text, re.M)
+    sensor = re.search(r"^sensor\s+%s\s*:\s*(\w+)" % re.escape(group.group(1) if group else name), text, re.M)
+    if sensor is None:
+        return []
+    if sensor.group(1) == "landmark":
+        return list(m.LANDMARK_LEVELS)
+    end = _DECLARATION_LINE.search(text, sensor.end())
+    body = re.sub(r"#[^\n]*", "", text[sensor.end():end.start() if end else len(text)])
+    levels = re.search(r"\blevels\s*\{([^}]*)\}", body)
+    return re.findall(r"([A-Za-z_]\w*)(?:\s*<\s*[\w+-]+)?", levels.group(1)) if levels else []
 
 
 def _unclosed_block(text: str, tok: Token) -> tuple[int, str, int] | None:
@@ -525,7 +565,7 @@ class _Build(Transformer):
             # Entries beside states apply in every state, like `always`.
             always = always + tuple(entries)
         return m.Module(str(c[0]), uses, always, tuple(states), tuple(asserts), stateless,
-                        self._span(meta))
+                        self._span(meta), tuple(_tok_span(self.path, x) for x in c[1:] if isinstance(x, Token)))
 
     def always(self, meta, c):
         return ("always", tuple(c))
@@ -565,11 +605,13 @@ class _Build(Transformer):
     def transition(self, meta, c):
         target = c[0]
         parts = dict(x for x in c[1:])
-        return m.Transition(str(target), parts.get("on"), parts.get("when"), parts.get("for"),
-                            parts.get("priority"), self._span(meta), _tok_span(self.path, target))
+        event = parts.get("on")              # the event's name token
+        return m.Transition(str(target), event and str(event), parts.get("when"), parts.get("for"),
+                            parts.get("priority"), self._span(meta), _tok_span(self.path, target),
+                            event and _tok_span(self.path, event))
 
     def on_event(self, meta, c):
-        return ("on", str(c[0]))
+        return ("on", c[0])
 
     def when(self, meta, c):
         return ("when", c[0])
@@ -669,7 +711,8 @@ class _Build(Transformer):
 
     def mission(self, meta, c):
         lines = tuple((k, t.line) for k, t in zip(("landmarks", "compass", "advance"), c))
-        return m.Mission(str(c[0]), str(c[1]), str(c[2]), self._span(meta), lines)
+        return m.Mission(str(c[0]), str(c[1]), str(c[2]), self._span(meta), lines,
+                         tuple(_tok_span(self.path, t) for t in c[:3]))
 
     def assert_never(self, meta, c):
         target = c[0]

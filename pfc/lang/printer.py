@@ -107,6 +107,11 @@ def select(s: m.Select) -> str:
     return f"{s.name}[{num(s.lo)}..{num(s.hi)}]"
 
 
+def emit(e: m.Emit) -> str:
+    text = f"emit {e.event}" + (f" with id({e.payload})" if e.payload else "")
+    return text + (f" after {num(e.after)} ticks" if e.after is not None else "")
+
+
 def entry(e: m.Entry) -> str:
     if isinstance(e, m.DirValue):
         return f"{e.direction} {num(e.value)}" + (f" when {guard(e.guard)}" if e.guard is not None else "")
@@ -271,12 +276,7 @@ class _Printer:
         self.add(1, f"state {s.name}{flags} {{", _line(s.span))
         self._entries(2, s.entries, _line(s.entries[0].span) if s.entries else None)
         for e in s.emits:
-            text = f"emit {e.event}"
-            if e.payload:
-                text += f" with id({e.payload})"
-            if e.after is not None:
-                text += f" after {num(e.after)} ticks"
-            self.add(2, text, _line(e.span))
+            self.add(2, emit(e), _line(e.span))
         for t in s.transitions:
             self.add(2, transition(t), _line(t.span))
         self.add(1, "}", _end(s.span), closing=True)

@@ -6,7 +6,6 @@ workers import it from there, so every run drives the same compiled code.
 
 from __future__ import annotations
 
-import io
 import os
 import statistics
 from concurrent.futures import ProcessPoolExecutor
@@ -78,23 +77,12 @@ def summarise(results) -> dict:
 
 def plot(world, results, title: str) -> bytes:
     """Both arbiters' tracks over the world, side by side (like the paper's Fig. 10 and 11), as PNG."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    from matplotlib.patches import Circle, Polygon
+    from .plot import draw_world, png, pyplot
 
     w, h = world.size
-    fig, axes = plt.subplots(1, 2, figsize=(max(6.0, 2 * 8 * w / h + 1.5), 9), dpi=110, sharey=True)
+    fig, axes = pyplot().subplots(1, 2, figsize=(max(6.0, 2 * 8 * w / h + 1.5), 9), dpi=110, sharey=True)
     for ax, arbiter in zip(axes, ARBITERS):
-        ax.add_patch(Polygon([(0, 0), (w, 0), (w, h), (0, h)], closed=True, fill=False, lw=2, ec="black"))
-        for wall in world.walls:
-            ax.plot([p[0] for p in wall], [p[1] for p in wall], color="black", lw=2)
-        for ob in world.obstacles:
-            ax.add_patch(Polygon(ob, closed=True, fc="0.55", ec="black"))
-        for lm in world.landmarks:
-            ax.add_patch(Circle(lm.at, lm.wide_radius, fc="gold", alpha=0.12, ec="goldenrod", ls="--"))
-            ax.add_patch(Circle(lm.at, lm.short_radius, fc="gold", alpha=0.5, ec="goldenrod"))
-            ax.annotate(f"LM {lm.id}", lm.at, ha="center", va="center", fontsize=9)
+        draw_world(ax, world)
         runs = [(m, t) for m, t in results if m["arbiter"] == arbiter]
         for m, trail in runs:
             xs, ys = zip(*trail)
@@ -103,15 +91,7 @@ def plot(world, results, title: str) -> bytes:
         ax.set_title({"potential": "PF method", "subsumption": "subsumption"}[arbiter] +
                      f"\n{counts['goal']} goal (blue), {counts['wedged']} wedged (orange),\n"
                      f"{counts['timeout']} timeout (red)", fontsize=9)
-        ax.set_xlabel("x (cm)")
-        ax.set_xlim(-10, w + 10)
-        ax.set_ylim(-10, h + 10)
-        ax.set_aspect("equal")
-        ax.plot(*world.start, marker="o", color="green")
-    axes[0].set_ylabel("y (cm)")
+    axes[1].set_ylabel("")
     fig.suptitle(title)
     fig.tight_layout(rect=(0, 0, 1, 0.96))
-    out = io.BytesIO()
-    fig.savefig(out, format="png", metadata={"Software": None})     # no version stamp: same runs, same bytes
-    plt.close(fig)
-    return out.getvalue()
+    return png(fig)

@@ -38,6 +38,25 @@ def _raw_pty():
     return master, slave, os.ttyname(slave)
 
 
+def raw_count(cal: dict, d: float) -> int:
+    """The count a sensor board sends for a distance of `d` cm: the profile's calibration
+    inverted, held to the counts it calibrates (a sensor saturates; it sends no fault code)."""
+    kind = cal.get("kind")
+    if kind is None or kind == "inverse":
+        a, b, c = cal["a"], cal["b"], cal["c"]
+        # the GP2D02's 8-bit count, as the profile's fit gives it (255: nearer than the fit reaches)
+        return max(0, min(255, round(b + a / (d + c)))) if d + c > a / 255 else 255
+    if kind == "linear":
+        return max(1, min(cal["max_count"], round((d - cal.get("offset", 0)) / cal["scale"])))
+    points = sorted(cal["points"], key=lambda p: p[1])       # by distance: limits() made it one-to-one
+    if d <= points[0][1]:
+        return points[0][0]
+    for (c0, d0), (c1, d1) in zip(points, points[1:]):
+        if d <= d1:
+            return round(c0 + (c1 - c0) * (d - d0) / (d1 - d0))
+    return points[-1][0]
+
+
 class Emulator:
     def __init__(self, package, world, profile: dict, seed: int = 0, corrupt: float = 0.0,
                  drop: float = 0.0, fault=(None, None, 0.0), link_dir: str | None = None,
@@ -97,10 +116,7 @@ class Emulator:
             kind = next(k for n, k, _, _, _ in self.t.SENSORS if n == name)
             value = readings[name]
             if kind == "distance":
-                a, b, c = cal[name]["a"], cal[name]["b"], cal[name]["c"]
-                # the GP2D02's 8-bit count, as the profile's fit gives it (255: nearer than the fit reaches)
-                fields += [str(max(0, min(255, round(b + a / (d + c))))) if d + c > a / 255 else "255"
-                           for d in value]
+                fields += [str(raw_count(cal[name], d)) for d in value]
             elif kind == "compass":
                 scale, offset = cal[name]["scale"], cal[name].get("offset", 0)
                 fields.append(str(round(((value - offset) % 360) / scale) % round(360 / scale)))

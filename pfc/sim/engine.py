@@ -26,6 +26,7 @@ import sys
 import tempfile
 from dataclasses import dataclass
 
+from ..runtime.tick import distance_levels
 from .geometry import Grid, body_point, boxed_within, cast_rays, clearance, direction, footprint_hits, point_segment
 from .world import World
 
@@ -82,7 +83,7 @@ def footprint_of(tables) -> tuple[float, float]:
 
 class Simulation:
     def __init__(self, package, world: World, seed: int = 0, arbiter: str | None = None,
-                 profile: SimProfile = SimProfile(), mission: dict | None = None):
+                 profile: SimProfile = SimProfile(), mission: dict | None = None, record: list | None = None):
         self.pkg = package
         self.t = t = package.tables
         self.world = world
@@ -112,6 +113,8 @@ class Simulation:
         self.last_move = None          # compass bearing of the last translation
         self.decision = None
         self.trail = [(self.x, self.y)]
+        # a list given: one (x, y, heading, mode, collided) per tick is appended, for a picture
+        self.record = record
         self._ranges = [r or profile.distance_range for r in t.SENSOR_RANGES]
         self._command = {name: i for i, name in enumerate(t.COMMANDS)}
         self._mounts = [[direction(a) for a in mounts] for mounts in t.SENSOR_MOUNTS]
@@ -304,9 +307,13 @@ class Simulation:
         pose = (self.x, self.y, self.heading)
         self.move(self._command[d.behavior], tuple(self.controller.strides), near)
         self.ticks += 1
+        collisions = self.collisions
         self.contact(near)
         if pose != (self.x, self.y, self.heading):
             self._clearance(near)
+        if self.record is not None:
+            self.record.append((round(self.x, 1), round(self.y, 1), round(self.heading, 1), d.mode,
+                                self.collisions > collisions))
         return readings, d
 
     def contact(self, near):
@@ -373,15 +380,15 @@ def trace_header(sim: Simulation) -> str:
     from .world import world_to_dict
     return json.dumps({"pfc_trace": 1, "robot": sim.t.ROBOT, "seed": sim.seed, "arbiter": sim.arbiter,
                        "period_s": sim.period, "footprint": list(sim.footprint),
-                       "directions": list(sim.t.DIRECTIONS),
+                       "directions": list(sim.t.DIRECTIONS), "levels": distance_levels(sim.t),
                        "world": world_to_dict(sim.world)}, sort_keys=True)
 
 
 def run(package, world: World, seed: int = 0, arbiter: str | None = None, max_time: float = 600.0,
-        trace=None, profile: SimProfile = SimProfile()) -> tuple[dict, list]:
+        trace=None, profile: SimProfile = SimProfile(), record: list | None = None) -> tuple[dict, list]:
     """Run headless until the mission completes, the robot is wedged, or `max_time` simulated
-    seconds pass."""
-    sim = Simulation(package, world, seed, arbiter, profile)
+    seconds pass. `record`: see `Simulation`."""
+    sim = Simulation(package, world, seed, arbiter, profile, record=record)
     limit = int(max_time / sim.period)
     if trace is not None:
         trace.write(trace_header(sim) + "\n")

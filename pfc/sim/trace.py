@@ -278,10 +278,10 @@ def read_trace(path: str) -> tuple[dict, list[Frame]]:
                 if number == 1 else None
             raise TraceError(Diagnostic(ERROR, f"not a pfc trace: {what} that is not JSON "
                                                f"({getattr(e, 'msg', e)})", Span(path, number, col, number, col + 1),
-                                        hint)) from None
+                                        hint, code="T0101")) from None
         except RecursionError:
             raise TraceError(Diagnostic(ERROR, "nested too deeply to be a trace line",
-                                        Span(path, number, 1, number, 2))) from None
+                                        Span(path, number, 1, number, 2), code="T0101")) from None
         log = header is not None and "pfc_log" in header
         is_log_header = isinstance(value, dict) and "pfc_log" in value
         what = ("the log header" if is_log_header else "the trace header") if number == 1 else \
@@ -301,5 +301,5 @@ def read_trace(path: str) -> tuple[dict, list[Frame]]:
         except BadLine as e:
             raise TraceError(Diagnostic(ERROR, f"{what}: {e}", Span(path, number, 1, number, 2),
                                         "a trace is what `pfc sim --trace` writes, a log what the robot's "
-                                        "`--log` writes" if number == 1 else None)) from None
+                                        "`--log` writes" if number == 1 else None, code="T0301")) from None
     return header, frames

@@ -13,7 +13,7 @@ import yaml
 
 from ..diagnostics import did_you_mean, listing
 from ..model import DEFAULT_BODY
-from ..yamlfile import Reader
+from ..yamlfile import OUT_OF_RANGE, WRONG_TYPE, Reader
 from ..yamlfile import YamlError as WorldError
 from ..yamlfile import compose
 
@@ -29,7 +29,8 @@ class _Reader(Reader):
     def number(self, node, where, positive=False):
         value = super().number(node, where, positive)
         if value is not None and abs(value) > MAX_EXTENT:
-            self.error(node, where, f"{value:g} is too large: a world is at most {MAX_EXTENT:,.0f} cm across")
+            self.error(node, where, f"{value:g} is too large: a world is at most {MAX_EXTENT:,.0f} cm across",
+                       code=OUT_OF_RANGE)
             return None
         return value
 
@@ -76,7 +77,7 @@ def load_world(path: str, text: str | None = None, footprint: tuple[float, float
     if "size" in top:
         items = r.sequence(top["size"], "size")
         if items is not None and len(items) != 2:
-            r.error(top["size"], "size", "expected [width, length]")
+            r.error(top["size"], "size", "expected [width, length]", code=WRONG_TYPE)
         elif items is not None:
             w, h = (r.number(v, "size", positive=True) for v in items)
             size = (w, h) if w and h else None
@@ -97,20 +98,20 @@ def load_world(path: str, text: str | None = None, footprint: tuple[float, float
         if keys is None:
             continue
         if len(keys) != 1:
-            r.error(ob, where, "give exactly one of `box` or `polygon`")
+            r.error(ob, where, "give exactly one of `box` or `polygon`", code="Y0401")
             continue
         if "box" in keys:
             items = r.sequence(keys["box"], where + ".box")
             if items is None:
                 continue
             if len(items) != 4:
-                r.error(keys["box"], where + ".box", "a box is [x_min, y_min, x_max, y_max]")
+                r.error(keys["box"], where + ".box", "a box is [x_min, y_min, x_max, y_max]", code="Y0401")
                 continue
             x0, y0, x1, y1 = (r.number(v, where + ".box") for v in items)
             if None in (x0, y0, x1, y1):
                 continue
             if not (x0 < x1 and y0 < y1):
-                r.error(keys["box"], where + ".box", "x_min < x_max and y_min < y_max are needed")
+                r.error(keys["box"], where + ".box", "x_min < x_max and y_min < y_max are needed", code="Y0401")
                 continue
             obstacles.append(((x0, y0), (x1, y0), (x1, y1), (x0, y1)))
         else:
@@ -133,10 +134,11 @@ def load_world(path: str, text: str | None = None, footprint: tuple[float, float
         if id_ is None or at is None or wide is None or short is None:
             continue
         if id_ in ids:
-            r.error(keys["id"], where + ".id", f"landmark ID {id_} is used twice", f"the first is landmarks[{ids[id_]}]")
+            r.error(keys["id"], where + ".id", f"landmark ID {id_} is used twice", f"the first is landmarks[{ids[id_]}]",
+                    code="Y0402")
             continue
         if short >= wide:
-            r.error(lm, where, f"short_radius {short:g} must be smaller than wide_radius {wide:g}")
+            r.error(lm, where, f"short_radius {short:g} must be smaller than wide_radius {wide:g}", code="Y0403")
             continue
         ids[id_] = i
         at_nodes[id_] = keys["at"]
@@ -154,11 +156,11 @@ def load_world(path: str, text: str | None = None, footprint: tuple[float, float
 
     if size and start and not (0 <= start[0] <= size[0] and 0 <= start[1] <= size[1]):
         r.error(start_node, "start.at", f"{start[0]:g}, {start[1]:g} is outside the world "
-                f"(0 .. {size[0]:g} x 0 .. {size[1]:g})")
+                f"(0 .. {size[0]:g} x 0 .. {size[1]:g})", code="Y0404")
     for lm in landmarks if size else ():
         if not (0 <= lm.at[0] <= size[0] and 0 <= lm.at[1] <= size[1]):
             r.error(at_nodes[lm.id], f"landmarks[{ids[lm.id]}].at", f"{lm.at[0]:g}, {lm.at[1]:g} is outside the world "
-                    f"(0 .. {size[0]:g} x 0 .. {size[1]:g})")
+                    f"(0 .. {size[0]:g} x 0 .. {size[1]:g})", code="Y0404")
 
     world = None
     if size and start and not r.out:
@@ -169,7 +171,7 @@ def load_world(path: str, text: str | None = None, footprint: tuple[float, float
         if footprint_hits(world.segments, world.obstacles, start[0], start[1], heading, footprint,
                           boxes=world.obstacle_boxes):
             r.error(top["start"], "start", f"the robot's {footprint[0]:g} x {footprint[1]:g} cm footprint at "
-                    f"{start[0]:g}, {start[1]:g} overlaps a wall or an obstacle")
+                    f"{start[0]:g}, {start[1]:g} overlaps a wall or an obstacle", code="Y0404")
     if r.out:
         raise WorldError(r.out)
     return replace(world, warnings=tuple(r.warnings))
@@ -217,7 +219,7 @@ def _mission(r: _Reader, node, where: str, ids) -> dict:
         v = r.integer(item, f"{pre}route[{j}]")
         if v is not None and v not in ids:
             r.error(item, f"{pre}route[{j}]", f"no landmark has ID {v}",
-                    f"the landmarks are {listing(ids) or 'none'}")
+                    f"the landmarks are {listing(ids) or 'none'}", code="Y0405")
         elif v is not None:
             route.append(v)
             nodes.append((j, item))
@@ -225,14 +227,15 @@ def _mission(r: _Reader, node, where: str, ids) -> dict:
     if "bearings" in keys:
         bnode = keys["bearings"]
         if not isinstance(bnode, yaml.MappingNode):
-            r.error(bnode, f"{pre}bearings", 'expected a mapping like {"1-2": 0}')
+            r.error(bnode, f"{pre}bearings", 'expected a mapping like {"1-2": 0}', code=WRONG_TYPE)
         else:
             legs = {f"{a}-{b}" for a, b in zip(route, route[1:])}
             for k, v in bnode.value:
                 label = str(k.value)
                 if label not in legs:
                     r.error(k, f"{pre}bearings", f"`{label}` is not a leg of the route",
-                            did_you_mean(label, legs) or f"the legs are {listing(sorted(legs)) or 'none'}")
+                            did_you_mean(label, legs) or f"the legs are {listing(sorted(legs)) or 'none'}",
+                                         code="Y0405")
                 value = r.number(v, f"{pre}bearings.{label}")
                 if value is not None:
                     bearings[label] = value
@@ -241,7 +244,8 @@ def _mission(r: _Reader, node, where: str, ids) -> dict:
     for a, b, (j, node) in zip(route, route[1:], nodes[1:]):
         if f"{a}-{b}" not in given:
             r.warn(node, f"{pre}route[{j}]", f"the leg {a}-{b} has no bearing: on it the compass points nowhere",
-                   f'add "{a}-{b}": DEGREES to `bearings` (compass degrees from landmark {a} towards {b})')
+                   f'add "{a}-{b}": DEGREES to `bearings` (compass degrees from landmark {a} towards {b})',
+                                                           code="Y0406")
     return {"route": route, "bearings": bearings}
 
 

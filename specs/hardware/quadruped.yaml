@@ -16,3 +16,4 @@ calibration:
   dist: {a: 2034, b: 50, c: 4.5}
   # RDCM-802: 8 directions, 0..7 clockwise from north; degrees = raw * scale + offset
   heading: {scale: 45, offset: 0}
+# yaml-language-server: $schema=../../pfc/schemas/hardware.schema.json

@@ -16,3 +16,4 @@ start: {at: [300, 60], heading: 0}
 mission:
   route: [1, 2]
   bearings: {"1-2": 345}
+# yaml-language-server: $schema=../../pfc/schemas/world.schema.json

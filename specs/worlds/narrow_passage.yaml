@@ -12,3 +12,4 @@ start: {at: [100, 40], heading: 0}
 mission:
   route: [1, 2]
   bearings: {"1-2": 0}
+# yaml-language-server: $schema=../../pfc/schemas/world.schema.json

@@ -17,3 +17,4 @@ start: {at: [80, 50], heading: 0}
 mission:
   route: [1, 2, 3, 4]
   bearings: {"1-2": 0, "2-3": 90, "3-4": 180}
+# yaml-language-server: $schema=../../pfc/schemas/world.schema.json

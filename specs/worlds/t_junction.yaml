@@ -12,3 +12,4 @@ start: {at: [300, 40], heading: 0}
 mission:
   route: [1, 2, 3]
   bearings: {"1-2": 0, "2-3": 90}
+# yaml-language-server: $schema=../../pfc/schemas/world.schema.json

@@ -11,3 +11,4 @@ start: {at: [200, 60], heading: 0}
 mission:
   route: [1, 2]
   bearings: {"1-2": 0}
+# yaml-language-server: $schema=../../pfc/schemas/world.schema.json

@@ -1,0 +1,1 @@
+../../specs/worlds/t_junction.yaml
