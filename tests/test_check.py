@@ -248,6 +248,13 @@ def test_dead_state_and_final_exemption(tmp_path):
     assert diagnose(tmp_path, text.replace("state Halt {", "state Halt final {")) == []
 
 
+def test_one_final_state_exempts_the_whole_trap_it_is_in(tmp_path):
+    """Issue 19: `any(final)` turned into `all(final)` survived: every trap tested had one state."""
+    text = with_states(EXTRA_STATES, "-> Lost when dist[0] <= near")
+    assert diagnose(tmp_path, text.replace("state Found {", "state Found final {")) == []
+    assert diagnose(tmp_path, text.replace("state Lost {", "state Lost final {")) == []
+
+
 def test_mode_machine_trap(tmp_path):
     text = edit("mode Run initial {\n    on Avoid\n}",
                 "mode Run initial {\n    on Avoid\n    -> Rest when dist[1] <= near\n}\nmode Rest {\n    on Avoid\n}")

@@ -204,3 +204,24 @@ def test_every_landmark_in_view_is_reported_and_the_controller_picks_the_legs(tm
                  for r in ir]
     other = Simulation(pkg, world, 0, profile=QUIET).controller
     assert other.step({**sim.readings(sim.nearby()), "ir": only_near}).module_states["LMnavi"] == "None"
+
+
+def test_each_new_contact_after_the_body_came_clear_is_one_more_collision(package):
+    """Issue 19: contact never reset (one collision per run at most) survived the suite."""
+    t = package.tables
+    wall_y = 150 + t.BODY[1] / 2 + 0.05
+    sim = sim_in(package, room((150, 150), walls=[[(0, wall_y), (300, wall_y)]]))
+    near = sim.nearby()
+    back = t.COMMANDS.index("Back")
+    for contact in (1, 2, 3):
+        for _ in range(3):                             # into the wall: one contact, however long
+            sim.move(forward_command(package), (4, 4), near)
+            sim.contact(near)
+        assert sim.collisions == contact and sim.in_contact
+        for _ in range(50):                            # back off until the body is clear by 0.5 cm
+            sim.move(back, (4, 4), near)
+            sim.contact(near)
+            if wall_y - (sim.y + t.BODY[1] / 2) > 1.0:
+                break
+        assert not sim.in_contact
+    assert sim.collisions == 3 and sim.blocked_ticks >= 3

@@ -296,3 +296,34 @@ print(json.dumps(d.to_dict()))""", folder], capture_output=True, text=True, time
     assert (d["direction"], d["behavior"], d["mode"], d["strides"]) == ("F", "GoForward", "Blindness", [5, 5])
     assert list(d["potentials"]) == ["F", "FL", "L", "BL", "B", "BR", "R", "FR"]
     assert set(d["module_states"]) == {"Avoid", "Compass", "LMnavi"}
+
+
+@pytest.mark.parametrize("name", ["quadruped", "hexapod", "wheeled"])
+def test_every_stride_difference_has_its_class_and_the_extremes_decide(name):
+    """Issue 19: `range(-span, span)` in lower.py left the largest difference without a class:
+    at strides (hi, lo) the compiled controller raised IndexError, and no test went there."""
+    import importlib
+
+    from pfc.lang.loader import load
+    spec = load(str(ROOT / "specs" / f"{name}.pf")).spec
+    sys.path.insert(0, str(ROOT / "generated"))
+    package = importlib.import_module(name)
+    t = package.tables
+    lo, hi = t.STRIDE_LO, t.STRIDE_HI
+
+    def declared_class(diff):                 # from the spec's own stride_diff intervals
+        for i, c in enumerate(spec.robot.stride_classes):
+            a = -10 ** 9 if c.interval.lo is None else spec.value(c.interval.lo)
+            b = 10 ** 9 if c.interval.hi is None else spec.value(c.interval.hi)
+            if a <= diff <= b:
+                return i
+    assert [declared_class(d) for d in range(lo - hi, hi - lo + 1)] == list(t.CLASS_OF_DIFF)
+    readings = {}
+    for sensor_name, kind, count, *_ in t.SENSORS:
+        readings[sensor_name] = [60.0] * count if kind == "distance" else 0 if kind == "compass" else [None] * count
+    for strides in ((hi, lo), (lo, hi), (hi, hi), (lo, lo)):
+        controller = package.Controller()
+        controller.strides = strides
+        d = controller.step(readings)
+        assert d.behavior in t.COMMANDS or d.behavior == "Stop"
+        assert all(lo <= s <= hi for s in d.strides), (strides, d.strides)
