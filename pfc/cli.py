@@ -102,7 +102,7 @@ def _complete_modules(ctx, param, incomplete: str):
 
 
 SPEC_FILE = dict(type=click.Path(dir_okay=False), shell_complete=_complete_files(".pf"))
-WORLD_FILE = dict(type=click.Path(dir_okay=False), shell_complete=_complete_files(".yaml", ".yml"))
+YAML_FILE = dict(type=click.Path(dir_okay=False), shell_complete=_complete_files(".yaml", ".yml"))
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
@@ -161,6 +161,76 @@ def _proved(r) -> str:
     if r.body:
         lines.append("  body: every direction's path is seen by an element that forbids it")
     return "\n".join(lines)
+
+
+@main.command()
+@click.argument("spec", **SPEC_FILE)
+@click.argument("scenarios", nargs=-1, **YAML_FILE)
+@click.option("-k", "select", metavar="SUBSTRING", help="Run only the scenarios whose name contains this (any case).")
+@click.option("--coverage", "coverage_path", type=click.Path(dir_okay=False),
+              help="Save the scenarios' coverage here (JSON) for `pfc coverage --from`.")
+def test(spec, scenarios, select, coverage_path):
+    """Run scenarios on SPEC's compiled controller.
+
+    Each scenario feeds the compiled package (the code that is deployed) readings and checks
+    the decisions, or runs a world headless and checks its metrics (docs/scenarios.md). With
+    no SCENARIOS, the files beside the spec by convention: scenarios/STEM.yaml, then
+    scenarios/STEM.*.yaml (for specs/quadruped.pf: specs/scenarios/quadruped.yaml and
+    quadruped.runs.yaml). Exit 0 when all pass, 1 when one fails or a file is invalid.
+
+    \b
+      pfc test specs/quadruped.pf
+      pfc test specs/quadruped.pf specs/scenarios/quadruped.yaml -k urgent
+    """
+    from .check import check_spec
+    from .diagnostics import render_all
+    from .lang.loader import load
+    from .scenario import default_paths, load_suite, run_suite, sources_of
+    from .sim.engine import compiled_controller
+    from .yamlfile import YamlError
+
+    loaded = load(spec)
+    if loaded.spec is None and not loaded.sources:
+        _fail_usage(loaded.diagnostics[0].message)
+    # names, types and machines, not the exhaustive proofs: `pfc check` is for those
+    diagnostics = list(loaded.diagnostics)
+    if loaded.spec is not None and not any(d.is_error for d in diagnostics):
+        diagnostics += check_spec(loaded.spec, exhaustive=False)
+    if any(d.is_error for d in diagnostics):
+        click.echo(render_all(diagnostics, loaded.sources), err=True)
+        sys.exit(EXIT_INVALID)
+    paths = list(scenarios) or default_paths(spec)
+    if not paths:
+        _fail_usage(f"no scenario files given, and none beside {spec} (scenarios/STEM.yaml, scenarios/STEM.*.yaml)")
+    package = compiled_controller(loaded.spec, loaded.sources)
+    suites, invalid = [], 0
+    for path in paths:
+        try:
+            suites.append(load_suite(path, package.tables))
+        except YamlError as e:
+            if any(d.span is None for d in e.diagnostics):
+                _fail_usage(next(d for d in e.diagnostics if d.span is None).message)
+            click.echo(render_all(e.diagnostics, sources_of(e.diagnostics)), err=True)
+            click.echo(f"{path}: {_count(len(e.diagnostics), 'error')}", err=True)
+            invalid += 1
+    if select is not None and suites and not any(select.lower() in s.name.lower()
+                                                 for suite in suites for s in suite.scenarios):
+        _fail_usage(f"no scenario's name contains `{select}`")
+    passed = failed = 0
+    recorder = None
+    if coverage_path:
+        from .coverage import Recorder
+        recorder = Recorder()
+    for suite in suites:
+        for result in run_suite(package, suite, recorder, select):
+            click.echo(result.report())
+            passed, failed = passed + result.passed, failed + (not result.passed)
+    if recorder is not None and recorder.data is not None:
+        import json
+        _write_output(coverage_path, json.dumps(recorder.data, sort_keys=True) + "\n")
+    invalid_files = f", {_count(invalid, 'invalid file')}" if invalid else ""
+    click.echo(f"{passed} passed, {failed} failed{invalid_files}")
+    sys.exit(EXIT_INVALID if failed or invalid else 0)
 
 
 @main.command()
@@ -335,6 +405,26 @@ def graph(spec, only, fmt, output):
 
 
 @main.command()
+def lsp():
+    """Serve the language server on stdio.
+
+    Diagnostics as you type (those of `pfc check`), hover, go to definition, references,
+    completion, formatting and the outline, for any editor that speaks LSP; docs/editors.md
+    shows how to set up VS Code, Neovim and Emacs.
+
+    \b
+      pfc lsp      # started by the editor, not by hand
+    """
+    try:
+        from .lsp import serve
+    except ModuleNotFoundError as e:
+        if (e.name or "").split(".")[0] not in ("pygls", "lsprotocol"):
+            raise
+        _fail_usage("pfc lsp needs pygls, which is not installed: pip install 'pfc[lsp]'")
+    serve()
+
+
+@main.command()
 @click.argument("code")
 def explain(code):
     """Explain a diagnostic's code.
@@ -405,7 +495,7 @@ def _fail_yaml(path: str, diagnostics) -> None:
 
 @main.command()
 @click.argument("spec", **SPEC_FILE)
-@click.option("--world", "world_path", required=True, **WORLD_FILE, help="A world file (YAML).")
+@click.option("--world", "world_path", required=True, **YAML_FILE, help="A world file (YAML).")
 @click.option("--mission", type=click.Path(dir_okay=False), help="A mission file (YAML) instead of the world's.")
 @click.option("--headless", is_flag=True, help="No view: run as fast as possible.")
 @click.option("--json", "as_json", is_flag=True, help="Print the run's metrics as JSON.")
@@ -499,7 +589,7 @@ def _position(text: str | None):
 
 @main.command()
 @click.argument("trace", type=click.Path(dir_okay=False))
-@click.option("--world", "world_path", **WORLD_FILE,
+@click.option("--world", "world_path", **YAML_FILE,
               help="draw this world under the run (a robot's log has none of its own)")
 @click.option("--at", "at", metavar="TICK|Ns", help="start at this tick (120) or time (30s)")
 def replay(trace, world_path, at):
@@ -542,7 +632,7 @@ def replay(trace, world_path, at):
 
 @main.command()
 @click.argument("address")
-@click.option("--world", "world_path", **WORLD_FILE, help="draw this world under the robot's ticks")
+@click.option("--world", "world_path", **YAML_FILE, help="draw this world under the robot's ticks")
 def monitor(address, world_path):
     """Watch a running robot live.
 
@@ -577,7 +667,7 @@ def monitor(address, world_path):
 
 @main.command()
 @click.argument("spec", **SPEC_FILE)
-@click.option("--world", "world_path", required=True, **WORLD_FILE, help="A world file (YAML).")
+@click.option("--world", "world_path", required=True, **YAML_FILE, help="A world file (YAML).")
 @click.option("--mission", type=click.Path(dir_okay=False), help="A mission file (YAML) instead of the world's.")
 @click.option("--seeds", type=click.IntRange(1, 100_000), default=20, show_default=True, help="Runs per arbiter.")
 @click.option("--jobs", type=click.IntRange(1, 256), default=1, show_default=True, help="Parallel processes.")
@@ -585,7 +675,9 @@ def monitor(address, world_path):
 @click.option("--json", "as_json", is_flag=True, help="Print the summary (and every run) as JSON.")
 @click.option("--plot", type=click.Path(dir_okay=False), help="Draw both arbiters' tracks to this PNG.")
 @click.option("--strict", is_flag=True, help="Treat warnings (the spec's, the world's) as errors.")
-def compare(spec, world_path, mission, seeds, jobs, max_time, as_json, plot, strict):
+@click.option("--coverage", "coverage_path", type=click.Path(dir_okay=False),
+              help="Save the runs' coverage here (JSON) for `pfc coverage --from`.")
+def compare(spec, world_path, mission, seeds, jobs, max_time, as_json, plot, strict, coverage_path):
     """Compare PF and subsumption over many seeds.
 
     Runs both arbiters on one world, one run per seed, in parallel, and prints their success
@@ -607,16 +699,22 @@ def compare(spec, world_path, mission, seeds, jobs, max_time, as_json, plot, str
         _fail_usage(f"{spec} declares no `subsumption` list to compare with")
     world = _load_world(world_path, mission, loaded.spec, strict)
     package = compiled_controller(loaded.spec, loaded.sources)
+    recorder = None
+    if coverage_path:
+        from .coverage import Recorder
+        recorder = Recorder()
     if as_json:
-        results = batch.compare(package, world, seeds, jobs, max_time)
+        results = batch.compare(package, world, seeds, jobs, max_time, recorder=recorder)
     else:
         from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
         with Progress("[progress.description]{task.description}", BarColumn(), MofNCompleteColumn(),
                       TimeElapsedColumn(), transient=True) as bar:
             task = bar.add_task(f"{world.name}: 2 arbiters x {seeds} seeds", total=2 * seeds)
             results = batch.compare(package, world, seeds, jobs, max_time,
-                                    progress=lambda: bar.advance(task))
+                                    progress=lambda: bar.advance(task), recorder=recorder)
     summary = batch.summarise(results)
+    if coverage_path:
+        _write_output(coverage_path, json.dumps(recorder.data, sort_keys=True) + "\n")
     if plot:
         _write_output(plot, batch.plot(world, results, f"{world.name}: {seeds} seeds per arbiter ({loaded.spec.path})"))
     if as_json:
@@ -643,6 +741,77 @@ def compare(spec, world_path, mission, seeds, jobs, max_time, as_json, plot, str
     Console().print(table)
     if plot:
         click.echo(f"wrote {plot}")
+
+
+@main.command()
+@click.argument("spec", **SPEC_FILE)
+@click.option("--world", "world_paths", multiple=True, **YAML_FILE, help="Run on this world (repeatable).")
+@click.option("--seeds", type=click.IntRange(1, 100_000), default=5, show_default=True,
+              help="Runs per world and arbiter.")
+@click.option("--arbiter", type=click.Choice(["potential", "subsumption", "both"]), help="Default: the spec's.")
+@click.option("--max-time", type=float, default=600.0, show_default=True, help="Simulated seconds per run.")
+@click.option("--from", "saved", multiple=True, type=click.Path(dir_okay=False),
+              help="Add coverage saved by `pfc compare --coverage` (repeatable).")
+@click.option("--html", "html_path", type=click.Path(dir_okay=False), help="Write the annotated spec here.")
+@click.option("--json", "as_json", is_flag=True, help="Print the report as JSON.")
+def coverage(spec, world_paths, seeds, arbiter, max_time, saved, html_path, as_json):
+    """Show what runs of SPEC exercised.
+
+    Runs SPEC on each world for --seeds seeds, adds saved coverage, and reports the states,
+    transitions, guard outcomes, modes, mode switches and table cells the runs exercised,
+    those they never did, and those the exhaustive checks prove no run can reach, each with
+    its spec line. --html writes the spec's files with every line coloured by its hits.
+
+    \b
+      pfc coverage specs/quadruped.pf --world specs/worlds/paper_corridor.yaml --seeds 10
+      pfc compare specs/quadruped.pf --world specs/worlds/u_trap.yaml --coverage u.json
+      pfc coverage specs/quadruped.pf --from u.json --html coverage.html
+    """
+    import json
+
+    from . import coverage as cov
+    from .codegen import spec_digest
+    from .sim.engine import compiled_controller, run
+
+    if not world_paths and not saved:
+        _fail_usage("give --world to run the spec, or --from to read saved coverage")
+    loaded, _, ok = _load_checked(spec)
+    if not ok:
+        sys.exit(EXIT_INVALID)
+    default = loaded.spec.arbiter.kind if loaded.spec.arbiter else "potential"
+    arbiters = ("potential", "subsumption") if arbiter == "both" else (arbiter or default,)
+    if "subsumption" in arbiters and loaded.spec.subsumption is None:
+        _fail_usage(f"{spec} declares no `subsumption` list")
+    worlds = [_load_world(path, None, loaded.spec) for path in world_paths]
+    recorder = cov.Recorder()
+    if worlds:
+        package = compiled_controller(loaded.spec, loaded.sources)
+        for world in worlds:
+            for a in arbiters:
+                for seed in range(seeds):
+                    run(package, world, seed=seed, arbiter=a, max_time=max_time, recorder=recorder)
+    digest = spec_digest(loaded.spec, loaded.sources)[0]
+    for path in saved:
+        try:
+            with open(path, encoding="utf-8") as f:
+                data = json.load(f)
+            if not isinstance(data, dict) or data.get("spec_sha256") != digest:
+                raise cov.CoverageError(f"not coverage of this version of {spec}")
+            recorder.add(data)
+        except OSError as e:
+            _fail_usage(f"{path}: cannot read: {e.strerror or e}")
+        except (ValueError, cov.CoverageError) as e:
+            _fail_usage(f"{path}: {e}")
+    report = cov.build(loaded.spec, recorder.data, cov.prove(loaded.spec, sorted(recorder.data["runs"]) or arbiters))
+    if html_path:
+        _write_output(html_path, cov.html(report, loaded.spec, loaded.sources))
+    if as_json:
+        click.echo(cov.as_json(report))
+        return
+    from rich.console import Console
+    cov.terminal(report, Console())
+    if html_path:
+        click.echo(f"wrote {html_path}")
 
 
 def _load_profile(path: str, spec=None) -> dict:
@@ -685,7 +854,7 @@ def hardware(profile, spec, output):
 
 @main.command()
 @click.argument("spec", **SPEC_FILE)
-@click.option("--world", "world_path", required=True, **WORLD_FILE)
+@click.option("--world", "world_path", required=True, **YAML_FILE)
 @click.option("--hardware", "profile_path", required=True, type=click.Path(dir_okay=False),
               help="The hardware profile the controller will use (frame order, calibration, period).")
 @click.option("--ports", "ports_file", type=click.Path(dir_okay=False), help="Write the two device paths here (JSON).")

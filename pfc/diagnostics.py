@@ -238,7 +238,8 @@ def explanation(code: str) -> str | None:
     entry = explanations()["codes"].get(code)
     if entry is None:
         return None
-    kind = "world file" if entry.get("kind") == "world" else "spec"
+    kind = {"world": "world file", "hardware": "hardware profile", "scenario": "scenario file",
+            "trace": "log"}.get(entry.get("kind"), "spec")
     parts = [f"{code}: {entry['title']}", entry["text"],
              f"For example, this {kind} gets {code}:", _indent(entry["error"]),
              "and this is it fixed:", _indent(entry["fix"])]

@@ -2,7 +2,8 @@
 # explanation (`pfc explain CODE`), an example spec that gets the diagnostic and the same with
 # the mistake fixed. tests/test_explain.py checks every example: the error example is checked on
 # top of `prelude` (a declaration in it replaces the prelude's of the same kind and name; a
-# `kind: world` example is a world file instead, a `kind: hardware` one a profile for the prelude's robot) and must produce its code, the fix must not.
+# `kind: world` example is a world file instead, a `kind: hardware` one a profile for the prelude's robot,
+# a `kind: scenario` one a scenario file for it) and must produce its code, the fix must not.
 prelude: |
   const GO = 6
 
@@ -1096,6 +1097,113 @@ codes:
       calibration:
         dist: {a: 2034, b: 50, c: 4.5}
     kind: hardware
+  Y0701:
+    title: a step naming a reading set the file does not define
+    text: |-
+      Each step of a scenario starts from a reading set named under the file's `readings:`
+      (docs/scenarios.md); `pfc test` checks every name before anything runs.
+    error: |
+      readings:
+        clear: {dist: [50, 50, 50]}
+      scenarios:
+        - name: clear ahead
+          steps:
+            - reading: claer
+              expect: {behavior: Forward}
+    fix: |
+      readings:
+        clear: {dist: [50, 50, 50]}
+      scenarios:
+        - name: clear ahead
+          steps:
+            - reading: clear
+              expect: {behavior: Forward}
+    kind: scenario
+  Y0702:
+    title: a reading of a sensor the spec has not, or a reading set without one it has
+    text: |-
+      A reading set gives every sensor of the spec, by the spec's names, and nothing else: the
+      compiled controller refuses a reading with a sensor missing. A step's override (`dist:
+      [...]`, `dist[2]: 12`) names one of the spec's sensors too.
+    error: |
+      readings:
+        clear: {dist: [50, 50, 50], heading: 0}
+      scenarios:
+        - name: clear ahead
+          steps: [clear]
+    fix: |
+      readings:
+        clear: {dist: [50, 50, 50]}
+      scenarios:
+        - name: clear ahead
+          steps: [clear]
+    kind: scenario
+  Y0703:
+    title: a reading its sensor cannot give
+    text: |-
+      Readings are shaped as the spec's sensors: a distance sensor of N elements takes N
+      distances in cm (0 or more) or level names of that sensor; a compass a number of degrees;
+      landmark receivers one entry each, `null` or `{beam: wide|short, id: N}`. An element
+      override (`dist[2]: near`) names an element the sensor has.
+    error: |
+      readings:
+        blocked: {dist: [50, near]}
+      scenarios:
+        - name: blocked ahead
+          steps: [blocked]
+    fix: |
+      readings:
+        blocked: {dist: [50, near, 50]}
+      scenarios:
+        - name: blocked ahead
+          steps: [blocked]
+    kind: scenario
+  Y0704:
+    title: a scenario naming a direction, command, mode, module, state, event or arbiter the spec has not
+    text: |-
+      An expectation's direction, command (`behavior`), mode, module (`states`, `decider`), state
+      and event names are the spec's (its commands include `Stop`, its events the mission's `leg`
+      and `complete`); a misspelt one could never match, so it is an error before anything runs.
+      So is `arbiter: subsumption` for a spec with no `subsumption` list.
+    error: |
+      readings:
+        blocked: {dist: [50, 10, 50]}
+      scenarios:
+        - name: blocked ahead
+          steps:
+            - reading: blocked
+              expect: {states: {Avoid: Blokced}}
+    fix: |
+      readings:
+        blocked: {dist: [50, 10, 50]}
+      scenarios:
+        - name: blocked ahead
+          steps:
+            - reading: blocked
+              expect: {states: {Avoid: Blocked}}
+    kind: scenario
+  Y0705:
+    title: two scenarios with one name
+    text: |-
+      `pfc test` reports each scenario by its name and `-k` selects by it, so each scenario of a
+      file has its own.
+    error: |
+      readings:
+        clear: {dist: [50, 50, 50]}
+      scenarios:
+        - name: clear ahead
+          steps: [clear]
+        - name: clear ahead
+          steps: [clear, clear]
+    fix: |
+      readings:
+        clear: {dist: [50, 50, 50]}
+      scenarios:
+        - name: clear ahead
+          steps: [clear]
+        - name: clear ahead, twice
+          steps: [clear, clear]
+    kind: scenario
   T0101:
     title: a trace or log line that is not JSON
     text: |-

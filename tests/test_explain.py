@@ -46,8 +46,9 @@ def _key(item):
 
 
 def codes_of(tmp_path: pathlib.Path, text: str, kind: str | None = None, encoding: str = "utf-8") -> set[str]:
-    """The codes of every diagnostic `text` gets: as a world file, or as a spec checked on top of
-    the prelude (each of its declarations replacing the prelude's of the same kind and name)."""
+    """The codes of every diagnostic `text` gets: as a world file, a trace, a hardware profile or
+    a scenario file, or as a spec checked on top of the prelude (each of its declarations
+    replacing the prelude's of the same kind and name)."""
     if kind == "world":
         try:
             world = load_world(str(tmp_path / "world.yaml"), text)
@@ -65,6 +66,17 @@ def codes_of(tmp_path: pathlib.Path, text: str, kind: str | None = None, encodin
         (tmp_path / "prelude.pf").write_text(explanations()["prelude"], encoding="utf-8")
         try:
             load_profile(str(tmp_path / "hardware.yaml"), load(str(tmp_path / "prelude.pf")).spec, text)
+        except YamlError as e:
+            return {d.code for d in e.diagnostics}
+        return set()
+    if kind == "scenario":                   # a scenario file for the prelude's compiled controller
+        from pfc.scenario import load_suite
+        from pfc.sim.engine import compiled_controller
+        (tmp_path / "prelude.pf").write_text(explanations()["prelude"], encoding="utf-8")
+        prelude = load(str(tmp_path / "prelude.pf"))
+        try:
+            load_suite(str(tmp_path / "scenarios.yaml"), compiled_controller(prelude.spec, prelude.sources).tables,
+                       text)
         except YamlError as e:
             return {d.code for d in e.diagnostics}
         return set()

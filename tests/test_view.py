@@ -155,6 +155,7 @@ def test_replay_plays_a_trace_back(tmp_path):
         screen = term.wait_for("finished", timeout=30)
         assert "tick 100" in screen and "pfc replay" in screen
         assert re.search(r"dist(?: +\d+[dnmf]){8}", screen) and "d danger  n near  m mid  f far" in screen
+        assert "state      F  FL   L  BL   B  BR   R  FR" in screen     # the spec's order, not alphabetical
         term.keys("q")
     finally:
         term.close()

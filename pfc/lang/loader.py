@@ -24,7 +24,9 @@ class Loaded:
     files: list[m.SpecFile] = field(default_factory=list)      # each file's own syntax, as parsed
 
 
-def load(path: str) -> Loaded:
+def load(path: str, text: str | None = None) -> Loaded:
+    """`text`, when given, is the root file's content in place of what is on disk: an editor's
+    unsaved buffer (pfc lsp). Its imports are read from disk, relative to `path`."""
     loaded = Loaded(None, [])
     files = loaded.files
     # depth first, each file before its imports, in their order; a stack, not recursion, so
@@ -32,7 +34,7 @@ def load(path: str) -> Loaded:
     todo: list[tuple[str, tuple[str, ...], m.Span | None]] = [(path, (), None)]
     while todo:
         file, chain, at = todo.pop()
-        spec_file = _load_file(file, loaded, files, chain, at)
+        spec_file = _load_file(file, loaded, files, chain, at, text if at is None else None)
         if spec_file is not None:
             base, chain = os.path.dirname(file), chain + (os.path.normpath(file),)
             imports = [item for item in spec_file.items if isinstance(item, m.Import)]
@@ -44,7 +46,7 @@ def load(path: str) -> Loaded:
 
 
 def _load_file(path: str, loaded: Loaded, files: list[m.SpecFile], chain: tuple[str, ...],
-               at: m.Span | None) -> m.SpecFile | None:
+               at: m.Span | None, text: str | None = None) -> m.SpecFile | None:
     """Read and parse one file into `files`; None when it is not read (a cycle, read before, or
     broken)."""
     key = os.path.normpath(path)
@@ -54,7 +56,7 @@ def _load_file(path: str, loaded: Loaded, files: list[m.SpecFile], chain: tuple[
         return None
     if any(os.path.normpath(f.path) == key for f in files):
         return None                               # imported twice: once is enough
-    text, problem = read_text(path, "spec")
+    text, problem = (text, None) if text is not None else read_text(path, "spec")
     if problem is not None:
         if at is not None:                        # say where it was imported from
             problem = Diagnostic(ERROR, f"cannot import {printable(path)}: {problem.message.split(': ', 1)[-1]}", at,

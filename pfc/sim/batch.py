@@ -17,7 +17,8 @@ COLOURS = {"goal": "tab:blue", "wedged": "tab:orange", "timeout": "tab:red"}   #
 
 
 def _one(args):
-    package_root, package_name, world, seed, arbiter, max_time = args
+    """One run: (metrics, trail, its coverage data or None)."""
+    package_root, package_name, world, seed, arbiter, max_time, covered = args
     import importlib
     import sys
 
@@ -26,28 +27,38 @@ def _one(args):
     if package_root not in sys.path:
         sys.path.insert(0, package_root)
     package = importlib.import_module(package_name)
-    metrics, trail = run(package, world, seed=seed, arbiter=arbiter, max_time=max_time)
-    return metrics, trail
+    recorder = None
+    if covered:
+        from ..coverage import Recorder
+        recorder = Recorder()
+    metrics, trail = run(package, world, seed=seed, arbiter=arbiter, max_time=max_time, recorder=recorder)
+    return metrics, trail, recorder.data if recorder else None
 
 
-def compare(package, world, seeds: int, jobs: int = 1, max_time: float = 300.0, progress=None):
+def compare(package, world, seeds: int, jobs: int = 1, max_time: float = 300.0, progress=None, recorder=None):
     """[(metrics, trail)] for every (arbiter, seed), in a fixed order whatever the job count.
-    The world goes to the workers as it is (its mission possibly replaced by --mission)."""
+    The world goes to the workers as it is (its mission possibly replaced by --mission).
+    `recorder` (a `pfc.coverage.Recorder`): each run records its own coverage, summed into it."""
     root = os.path.dirname(package.__path__[0])
-    work = [(root, package.__name__, world, seed, arbiter, max_time)
+    work = [(root, package.__name__, world, seed, arbiter, max_time, recorder is not None)
             for arbiter in ARBITERS for seed in range(seeds)]
     results = []
+
+    def done(result):
+        metrics, trail, data = result
+        if recorder is not None:
+            recorder.add(data)
+        results.append((metrics, trail))
+        if progress:
+            progress()
+
     if jobs <= 1:
         for item in work:
-            results.append(_one(item))
-            if progress:
-                progress()
+            done(_one(item))
         return results
     with ProcessPoolExecutor(max_workers=jobs) as pool:
         for result in pool.map(_one, work, chunksize=max(1, len(work) // (jobs * 8))):
-            results.append(result)
-            if progress:
-                progress()
+            done(result)
     return results
 
 

@@ -83,14 +83,20 @@ def footprint_of(tables) -> tuple[float, float]:
 
 class Simulation:
     def __init__(self, package, world: World, seed: int = 0, arbiter: str | None = None,
-                 profile: SimProfile = SimProfile(), mission: dict | None = None, record: list | None = None):
+                 profile: SimProfile = SimProfile(), mission: dict | None = None, record: list | None = None,
+                 recorder=None):
         self.pkg = package
         self.t = t = package.tables
         self.world = world
         self.seed = seed
         self.rng = random.Random(seed)
         self.profile = profile
-        self.controller = package.Controller(mission if mission is not None else world.mission or None, arbiter)
+        mission = mission if mission is not None else world.mission or None
+        self.controller = package.Controller(mission, arbiter)
+        # a `pfc.coverage.Recorder` given: it sees every tick's readings and decision
+        self.recorder = recorder
+        if recorder is not None:
+            recorder.begin(package, mission)
         self.arbiter = self.controller.arbiter
         self.grid = Grid(world.segments)
         self.x, self.y = world.start
@@ -302,6 +308,8 @@ class Simulation:
         near = self.nearby()
         readings = self.readings(near)
         d = self.controller.step(readings)
+        if self.recorder is not None:
+            self.recorder.tick(readings, d)
         self.decision = d
         # the command walks on the strides it has just set
         pose = (self.x, self.y, self.heading)
@@ -385,10 +393,11 @@ def trace_header(sim: Simulation) -> str:
 
 
 def run(package, world: World, seed: int = 0, arbiter: str | None = None, max_time: float = 600.0,
-        trace=None, profile: SimProfile = SimProfile(), record: list | None = None) -> tuple[dict, list]:
+        trace=None, profile: SimProfile = SimProfile(), record: list | None = None,
+        recorder=None) -> tuple[dict, list]:
     """Run headless until the mission completes, the robot is wedged, or `max_time` simulated
-    seconds pass. `record`: see `Simulation`."""
-    sim = Simulation(package, world, seed, arbiter, profile, record=record)
+    seconds pass. `record`, `recorder`: see `Simulation`."""
+    sim = Simulation(package, world, seed, arbiter, profile, record=record, recorder=recorder)
     limit = int(max_time / sim.period)
     if trace is not None:
         trace.write(trace_header(sim) + "\n")
