@@ -108,7 +108,7 @@ def test_defect_is_reported_at_its_position(tmp_path, case):
     if case[0] == "guard-reads-unused-sensor":
         text = edit("sensor dist: distance[3] cm {", "sensor heading: compass deg\nsensor dist: distance[3] cm {", text)
     got = [(line, c, msg, h) for _, line, c, msg, h in errors(tmp_path, text)]
-    assert (line_of(text, needle), col, message, hint) in got, got
+    assert got.count((line_of(text, needle), col, message, hint)) == 1, got      # that error, said once
 
 
 def test_a_robot_without_a_body_is_warned_about(tmp_path):
@@ -163,9 +163,11 @@ def test_all_semantic_errors_come_out_in_one_run(tmp_path):
     text = edit("-> Clear when", "-> Claer when")
     text = edit("L 4, R 3", "L 14, R 3", text)
     text = edit("F Forward", "F Froward", text)
-    got = errors(tmp_path, text)
-    assert len(got) == 3
-    assert [d[1] for d in got] == sorted(d[1] for d in got)       # in source order
+    got = [(line, msg) for _, line, _, msg, _ in errors(tmp_path, text)]
+    # one error for each edit, each at its own line, in source order
+    assert got == [(line_of(text, "L 14, R 3"), "potential 14 is outside the declared range -10 .. 10"),
+                   (line_of(text, "-> Claer when"), "module `Avoid` has no state `Claer`"),
+                   (line_of(text, "F Froward"), "unknown command `Froward`")], got
 
 
 def test_warning_for_a_module_no_mode_switches_on(tmp_path):

@@ -14,7 +14,7 @@ import pytest
 from pfc.codegen import RUNTIME_FILES, render, write_package
 from pfc.lang.loader import load
 
-from conftest import EXAMPLES, MINI, ROOT, run_pfc, write
+from conftest import EXAMPLES, MINI, ROOT, pfc_command, run_pfc, write
 
 COMPILED = [p for p in EXAMPLES if "common" not in p.parts]
 
@@ -42,8 +42,7 @@ def test_generated_folder_is_current(path):
 
 @pytest.mark.parametrize("path", COMPILED, ids=lambda p: p.name)
 def test_output_is_deterministic_and_self_describing(path, tmp_path):
-    first, second = rendered(path), rendered(path)
-    assert first == second
+    first = rendered(path)
     manifest = json.loads(first["manifest.json"])
     assert manifest["generator"] == "pfc" and manifest["api_version"] == 1
     assert manifest["spec"] == path.name
@@ -59,10 +58,15 @@ def test_output_is_deterministic_and_self_describing(path, tmp_path):
         assert manifest["files"][name] == hashlib.sha256(text.encode()).hexdigest()
         ast.parse(text, filename=name)
         assert "/work/" not in text and str(ROOT) not in text      # no absolute paths
-    write_package(first, str(tmp_path / "a"))
-    write_package(second, str(tmp_path / "b"))
-    for name in first:
-        assert (tmp_path / "a" / name).read_bytes() == (tmp_path / "b" / name).read_bytes()
+    # another process, another hash seed (set and dict orders that depend on it would show):
+    # `pfc compile` writes, byte for byte, what this process rendered
+    out = tmp_path / path.stem
+    done = subprocess.run(pfc_command() + ["compile", str(path), "-o", str(out)], cwd=ROOT, capture_output=True,
+                          text=True, timeout=120, env=dict(os.environ, PYTHONHASHSEED="12345"))
+    assert done.returncode == 0, done.stderr
+    assert sorted(p.name for p in out.iterdir()) == sorted(first)
+    for name, text in first.items():
+        assert (out / name).read_bytes() == text.encode(), name
 
 
 def test_comments_point_back_to_spec_lines():

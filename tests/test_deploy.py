@@ -1,5 +1,6 @@
 """`pfc deploy`: to a real folder, and over real ssh to an sshd on 127.0.0.1 that the fixture starts."""
 
+import contextlib
 import json
 import os
 import shutil
@@ -51,7 +52,7 @@ def test_a_package_that_does_not_match_its_manifest_is_refused(package, tmp_path
     assert r.returncode == 1 and "tables.py does not match the manifest" in r.stderr
     (package / "notes.txt").write_text("x")
     r = run_pfc("deploy", str(package), "--to", str(target))
-    assert "notes.txt is not in the manifest" in r.stderr
+    assert r.returncode == 1 and "notes.txt is not in the manifest" in r.stderr, r.stderr
     assert os.readlink(target / "current") == before and live_decision(target) == "GoForward"
 
 
@@ -94,7 +95,6 @@ def test_a_copy_failing_midway_leaves_the_live_version(package, tmp_path, monkey
     before = os.readlink(target / "current")
     other = tmp_path / "pkg2" / "quadruped"
     shutil.copytree(ROOT / "generated" / "hexapod", other)
-    manifest = json.loads((other / "manifest.json").read_text())
     real_copy = shutil.copyfile
     count = []
 
@@ -105,11 +105,39 @@ def test_a_copy_failing_midway_leaves_the_live_version(package, tmp_path, monkey
         return real_copy(src, dst, **kw)
 
     monkeypatch.setattr(shutil, "copyfile", failing_copy)
-    with pytest.raises(OSError):
+    with pytest.raises(OSError, match="No space left on device"):    # the copy's own error, not another
         deploy.deploy_local(str(other), str(target))
-    assert os.readlink(target / "current") == before
+    assert os.readlink(target / "current") == before and live_decision(target) == "GoForward"
     assert sorted(os.listdir(target / "versions")) == [os.path.basename(before)]      # no half version left
-    assert manifest["spec"] == "hexapod.pf"
+    assert not (target / "previous").exists()
+
+
+def test_a_copy_altered_after_it_landed_is_refused_and_the_live_version_stays(package, tmp_path, monkeypatch):
+    """Fault injected into the copy step: the copy is made, then one of its files changes (a bad
+    disk, another process) before deploy reads it back. The hash check of the copy must catch it."""
+    from pfc import deploy
+
+    target = tmp_path / "robot"
+    deploy.deploy_local(str(package), str(target))
+    before = os.readlink(target / "current")
+    other = tmp_path / "pkg2" / "quadruped"
+    shutil.copytree(ROOT / "generated" / "hexapod", other, ignore=shutil.ignore_patterns("__pycache__"))
+    real_copytree, altered = shutil.copytree, []
+
+    def copytree_then_alter(src, dst, *args, **kw):
+        out = real_copytree(src, dst, *args, **kw)
+        with open(os.path.join(dst, "tables.py"), "a") as f:
+            f.write("# altered after it was copied\n")
+        altered.append(dst)
+        return out
+
+    monkeypatch.setattr(shutil, "copytree", copytree_then_alter)
+    with pytest.raises(deploy.DeployError, match=r"^tables\.py changed while it was copied; nothing was changed$"):
+        deploy.deploy_local(str(other), str(target))
+    assert len(altered) == 1 and not os.path.exists(altered[0])   # the altered copy is gone
+    assert os.readlink(target / "current") == before and live_decision(target) == "GoForward"
+    assert sorted(os.listdir(target / "versions")) == [os.path.basename(before)]
+    assert not (target / "previous").exists()
 
 
 KILLED_DEPLOY = """
@@ -154,11 +182,12 @@ def free_port():
         return s.getsockname()[1]
 
 
-@pytest.fixture
-def sshd(tmp_path):
+@contextlib.contextmanager
+def running_sshd(d, sftp="internal-sftp"):
+    """An sshd on 127.0.0.1 with keys of its own in folder d, `sftp` its sftp subsystem (what scp
+    copies with); (port, the user's key) while it runs, stopped however the test ends."""
     if SSHD is None:
         pytest.skip("openssh-server is installed by .ci/run")
-    d = tmp_path / "sshd"
     d.mkdir()
     subprocess.run(["ssh-keygen", "-q", "-t", "ed25519", "-N", "", "-f", str(d / "host")], check=True)
     subprocess.run(["ssh-keygen", "-q", "-t", "ed25519", "-N", "", "-f", str(d / "user")], check=True)
@@ -168,19 +197,33 @@ def sshd(tmp_path):
     (d / "config").write_text(
         f"Port {port}\nListenAddress 127.0.0.1\nHostKey {d / 'host'}\nAuthorizedKeysFile {d / 'authorized_keys'}\n"
         f"PidFile {d / 'pid'}\nPasswordAuthentication no\nKbdInteractiveAuthentication no\nUsePAM no\n"
-        "StrictModes no\nPermitRootLogin prohibit-password\nSubsystem sftp internal-sftp\n")
+        f"StrictModes no\nPermitRootLogin prohibit-password\nSubsystem sftp {sftp}\n")
     os.makedirs("/run/sshd", exist_ok=True)
     proc = subprocess.Popen([SSHD, "-D", "-e", "-f", str(d / "config")], stderr=subprocess.PIPE)
-    options = ["-p", str(port), "-i", str(d / "user"), "-o", "StrictHostKeyChecking=no",
-               "-o", "UserKnownHostsFile=/dev/null", "-o", "BatchMode=yes", "-o", "LogLevel=ERROR"]
-    deadline = time.monotonic() + 15
-    while subprocess.run(["ssh", *options, "127.0.0.1", "true"], capture_output=True).returncode != 0:
-        assert proc.poll() is None, proc.stderr.read().decode()
-        assert time.monotonic() < deadline, "sshd did not come up"
-        time.sleep(0.2)
-    yield port, d / "user"
-    proc.terminate()
-    proc.wait(timeout=10)
+    try:
+        options = ["-p", str(port), "-i", str(d / "user"), "-o", "StrictHostKeyChecking=no",
+                   "-o", "UserKnownHostsFile=/dev/null", "-o", "BatchMode=yes", "-o", "LogLevel=ERROR"]
+        deadline = time.monotonic() + 15
+        while subprocess.run(["ssh", *options, "127.0.0.1", "true"], capture_output=True).returncode != 0:
+            assert proc.poll() is None, proc.stderr.read().decode()
+            assert time.monotonic() < deadline, "sshd did not come up"
+            time.sleep(0.2)
+        yield port, d / "user"
+    finally:
+        proc.terminate()
+        proc.wait(timeout=10)
+
+
+@pytest.fixture
+def sshd(tmp_path):
+    with running_sshd(tmp_path / "sshd") as server:
+        yield server
+
+
+def ssh_args(port, key):
+    return ["--port", str(port), "--identity", str(key), "--ssh-option", "StrictHostKeyChecking=no",
+            "--ssh-option", "UserKnownHostsFile=/dev/null", "--ssh-option", "BatchMode=yes",
+            "--ssh-option", "LogLevel=ERROR"]
 
 
 def test_deploy_over_ssh_on_loopback(package, tmp_path, sshd):
@@ -203,6 +246,45 @@ def test_deploy_over_ssh_on_loopback(package, tmp_path, sshd):
         assert hashlib.sha256((target / "current" / "quadruped" / name).read_bytes()).hexdigest() == digest
     again = run_pfc("deploy", str(package), "--to", f"{user}@127.0.0.1:{target}", *args)
     assert "already current" in again.stdout
+
+
+# the robot's side of scp: its sftp server, and then, before the session ends (so before scp
+# returns and deploy reads the hashes back), one file of each copy being made is changed
+ALTERING_SFTP = """#!/bin/sh
+{server} "$@"
+status=$?
+for f in {versions}/.*.tmp/tables.py; do
+    [ -f "$f" ] && printf '# altered on the robot after it landed\\n' >> "$f" && echo "$f" >> {altered}
+done
+exit $status
+"""
+
+
+def test_a_copy_altered_on_the_robot_after_scp_is_refused_and_the_live_version_stays(package, tmp_path):
+    """Fault injected on the remote side: the files arrive whole, then one changes before deploy
+    checks them where they landed. The check must refuse the version and leave `current` alone."""
+    server = next((p for p in ("/usr/lib/openssh/sftp-server", "/usr/libexec/openssh/sftp-server",
+                               "/usr/libexec/sftp-server") if os.path.exists(p)), None)
+    if server is None:
+        pytest.skip("no sftp-server to wrap")
+    target, altered = tmp_path / "remote", tmp_path / "altered.txt"
+    hook = tmp_path / "altering-sftp"
+    hook.write_text(ALTERING_SFTP.format(server=server, versions=target / "versions", altered=altered))
+    hook.chmod(0o755)
+    user = os.environ.get("USER") or "root"
+    with running_sshd(tmp_path / "sshd", sftp=str(hook)) as (port, key):
+        assert run_pfc("deploy", str(package), "--to", str(target)).returncode == 0    # v1, put there locally
+        before = os.readlink(target / "current")
+        other = tmp_path / "pkg2" / "quadruped"
+        shutil.copytree(ROOT / "generated" / "hexapod", other, ignore=shutil.ignore_patterns("__pycache__"))
+        r = run_pfc("deploy", str(other), "--to", f"{user}@127.0.0.1:{target}", *ssh_args(port, key))
+    assert r.returncode == 1, r.stdout + r.stderr
+    assert r.stderr == f"pfc: error: the files on {user}@127.0.0.1 do not match the manifest; the live version is " \
+                       "unchanged\n", r.stderr
+    assert len(altered.read_text().splitlines()) == 1           # the hook ran, on the one copy
+    assert os.readlink(target / "current") == before and live_decision(target) == "GoForward"
+    assert sorted(os.listdir(target / "versions")) == [os.path.basename(before)]    # the copy removed
+    assert not (target / "previous").exists()
 
 
 # ---------------------------------------------------------------- issue 13: what a deploy must refuse

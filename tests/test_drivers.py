@@ -25,9 +25,24 @@ def robot(tmp_path_factory):
     return root
 
 
-def start_emulator(tmp_path, *extra, world="t_junction", max_time=30):
+STARTED = []        # every emulator a test started: the fixture below ends each, however the test ends
+
+
+@pytest.fixture(autouse=True)
+def end_the_emulators():
+    try:
+        yield
+    finally:
+        while STARTED:
+            emu = STARTED.pop()
+            if emu.poll() is None:
+                emu.kill()
+            emu.communicate(timeout=30)
+
+
+def start_emulator(tmp_path, *extra, world="t_junction", max_time=30, period_ms=PERIOD_MS, watchdog_ms=WATCHDOG_MS):
     hw = tmp_path / "hw.yaml"
-    hw.write_text(f"period_ms: {PERIOD_MS}\nwatchdog_ms: {WATCHDOG_MS}\n"
+    hw.write_text(f"period_ms: {period_ms}\nwatchdog_ms: {watchdog_ms}\n"
                   "sensors: {port: pty, baud: 115200, frame: [dist, heading, ir]}\n"
                   "motors: {port: pty, baud: 115200}\n"
                   "calibration:\n  dist: {a: 2034, b: 50, c: 4.5}\n  heading: {scale: 45, offset: 0}\n")
@@ -36,6 +51,7 @@ def start_emulator(tmp_path, *extra, world="t_junction", max_time=30):
                                             f"specs/worlds/{world}.yaml", "--hardware", str(hw), "--ports", str(ports),
                                             "--max-time", str(max_time), *extra],
                            cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    STARTED.append(emu)
     deadline = time.monotonic() + 30
     while not ports.exists():
         assert emu.poll() is None, emu.stderr.read()
@@ -43,7 +59,7 @@ def start_emulator(tmp_path, *extra, world="t_junction", max_time=30):
         time.sleep(0.05)
     paths = json.loads(ports.read_text())
     profile = tmp_path / "hw.json"
-    profile.write_text(json.dumps({"period_ms": PERIOD_MS, "watchdog_ms": WATCHDOG_MS,
+    profile.write_text(json.dumps({"period_ms": period_ms, "watchdog_ms": watchdog_ms,
                                    "sensors": {"port": paths["sensors"], "baud": 115200,
                                                "frame": ["dist", "heading", "ir"]},
                                    "motors": {"port": paths["motors"], "baud": 115200},
@@ -69,36 +85,67 @@ def read_log(path):
 
 
 def test_the_compiled_controller_drives_the_emulated_robot(robot, tmp_path):
-    emu, profile, mission = start_emulator(tmp_path)
+    record = tmp_path / "record.json"
+    emu, profile, mission = start_emulator(tmp_path, "--record", str(record))
     log = tmp_path / "run.jsonl"
     done = run_controller(robot, profile, mission, log, ticks=300)
     assert done.returncode == 0, done.stderr
+    time.sleep(0.5)                                # ten of the emulator's periods: it reads the last commands
     emu.send_signal(signal.SIGINT)
     metrics = json.loads(emu.communicate(timeout=30)[0].splitlines()[-1])
     ticks = read_log(log)
-    decided = [t for t in ticks if "decision" in t]
-    assert len(decided) > 100
-    assert {t["decision"]["mode"] for t in decided} >= {"Blindness", "Found"}
-    assert metrics["commands_received"] > 100 and metrics["path_length_cm"] > 150
-    assert metrics["command_frames"]["bad_crc"] == 0
-    assert ticks[-1]["counters"]["sensors"]["frames"] > 100
+    assert len(ticks) == 300
+    # the board received, in order, the command of every tick and the Stop the loop sends on its way
+    # out, bar the first Stops: sent while the motors' port was still being opened
+    sent = [t["behavior"] for t in ticks] + ["Stop"]
+    received = [name for _, name in json.loads(record.read_text())["commands"]]
+    missed = len(sent) - len(received)
+    assert 0 <= missed <= 5 and set(sent[:missed]) <= {"Stop"} and received == sent[missed:], missed
+    assert metrics["commands_received"] == len(received) and metrics["command_frames"]["bad_crc"] == 0
+    # once frames flow, every tick decides: nothing is refused, nothing goes stale on a quiet machine
+    # bar a late frame (a Stop the watchdog gives is still a decision not made, so few are allowed)
+    first = next(i for i, t in enumerate(ticks) if "decision" in t)
+    undecided = [t for t in ticks[first:] if "decision" not in t]
+    assert all(t.get("watchdog") for t in undecided) and len(undecided) <= 5, undecided[:3]
+    assert {t["decision"]["mode"] for t in ticks[first:] if "decision" in t} >= {"Blindness", "Found"}
+    # the frames the controller counted are the frames it decided on, give or take those in flight
+    assert ticks[-1]["counters"]["sensors"]["frames"] >= len(ticks) - first - len(undecided)
+    assert ticks[-1]["counters"]["sensors"]["bad_crc"] == ticks[-1]["counters"]["sensors"]["malformed"] == 0
+    assert metrics["path_length_cm"] > 150                    # 15 s of walking at GoForward's 10-20 cm/s
 
 
-def test_silence_stops_the_robot_within_a_period_then_it_resumes(robot, tmp_path):
-    emu, profile, mission = start_emulator(tmp_path, "--silence-at", "3", "--silence-for", "1.5")
+SILENT_PERIOD_MS, SILENT_WATCHDOG_MS = 20, 250
+
+
+def test_silence_stops_the_robot_once_its_newest_frame_is_older_than_the_watchdog_then_it_resumes(robot, tmp_path):
+    """The quantity is the age of the newest valid sensor frame (`frame_age_s`, the controller's
+    own clock): no decision is made on a frame older than the watchdog, every tick on one is a
+    watchdog Stop, and the first such Stop comes before the frame is a watchdog and 3 periods
+    old. A short period and a long watchdog: a deadline twice as long is far outside that."""
+    period, watchdog = SILENT_PERIOD_MS / 1000, SILENT_WATCHDOG_MS / 1000
+    emu, profile, mission = start_emulator(tmp_path, "--silence-at", "2", "--silence-for", "1.5",
+                                           period_ms=SILENT_PERIOD_MS, watchdog_ms=SILENT_WATCHDOG_MS)
     log = tmp_path / "run.jsonl"
-    done = run_controller(robot, profile, mission, log, ticks=140)
+    done = run_controller(robot, profile, mission, log, ticks=200)          # 4 s
     assert done.returncode == 0, done.stderr
-    emu.send_signal(signal.SIGINT)
-    emu.communicate(timeout=30)
     ticks = read_log(log)
-    # the first Stop after frames had flowed: the last decision is at most deadline + a period earlier
-    first = next(i for i, t in enumerate(ticks) if i > 10 and t.get("watchdog"))
-    last_ok = max(i for i in range(first) if "decision" in ticks[i])
-    gap = ticks[first]["t"] - ticks[last_ok]["t"]
-    assert gap <= (WATCHDOG_MS + 2 * PERIOD_MS) / 1000, gap
-    assert any("decision" in t for t in ticks[first:])           # frames came back: it drives again
-    assert sum(1 for t in ticks[first:] if t.get("watchdog")) >= int(1.0 * 1000 / PERIOD_MS)
+    assert json.loads(open(log).readline())["watchdog_s"] == watchdog       # the profile's, not a default
+    half_ms = 0.0005                                                        # frame_age_s is rounded to ms
+    decided = [t for t in ticks if "decision" in t]
+    assert decided and max(t["frame_age_s"] for t in decided) <= watchdog + half_ms
+    stale = [t for t in ticks if t.get("frame_age_s", 0) > watchdog + half_ms]
+    assert stale and all(t.get("watchdog") and t["behavior"] == "Stop" for t in stale)
+    # the silence: the first watchdog Stop after frames had flowed, and the frame's age then
+    start = next(i for i, t in enumerate(ticks) if "decision" in t)
+    first = next(i for i in range(start, len(ticks)) if ticks[i].get("watchdog"))
+    age = ticks[first]["frame_age_s"]
+    assert watchdog - half_ms <= age <= watchdog + 3 * period, (age, watchdog)
+    assert "decision" in ticks[first - 1]                                   # it drove until then
+    # and it stays stopped through the silence (1.5 s, less the watchdog), then drives again
+    back = next(i for i in range(first, len(ticks)) if "decision" in ticks[i])
+    assert all(t.get("watchdog") for t in ticks[first:back])
+    assert ticks[back]["t"] - ticks[first]["t"] >= 1.5 - watchdog - 3 * period
+    assert sum("decision" in t for t in ticks[back:]) >= 10
 
 
 def test_corrupted_bytes_are_rejected_and_the_loop_carries_on(robot, tmp_path):
@@ -108,9 +155,18 @@ def test_corrupted_bytes_are_rejected_and_the_loop_carries_on(robot, tmp_path):
     assert done.returncode == 0, done.stderr
     emu.send_signal(signal.SIGINT)
     emu.communicate(timeout=30)
-    counters = read_log(log)[-1]["counters"]["sensors"]
-    assert counters["bad_crc"] + counters["malformed"] > 0      # ~45% of 80-byte frames hit at 1 %/byte
-    assert counters["frames"] > 20                              # and the intact ones still arrive
+    ticks = read_log(log)
+    counters = ticks[-1]["counters"]["sensors"]
+    damaged = counters["bad_crc"] + counters["malformed"]
+    total = damaged + counters["frames"]
+    # one frame a period for 6 s; at 1 % a byte, 1 - 0.99^n of n-byte frames (~60 bytes: 45 %) are
+    # hit: between 20 and 70 % is more than 4 standard deviations either side for 120 frames
+    assert total >= 100 and 0.2 <= damaged / total <= 0.7, counters
+    # the loop carries on: it decides on the intact frames and stops, by the watchdog only, when
+    # three in a row (0.45^3, ~9 % of ticks) were damaged
+    first = next(i for i, t in enumerate(ticks) if "decision" in t)
+    undecided = [t for t in ticks[first:] if "decision" not in t]
+    assert all(t.get("watchdog") for t in undecided) and len(undecided) <= 0.3 * len(ticks[first:]), len(undecided)
 
 
 def test_the_emulator_closing_and_reopening_its_end(robot, tmp_path):
@@ -173,8 +229,12 @@ def test_yaml_profile_and_mission_on_a_robot_with_only_pyserial(robot, tmp_path)
     emu.send_signal(signal.SIGINT)
     emu.communicate(timeout=30)
     assert done.returncode == 0, done.stderr
-    decided = [t for t in read_log(log) if "decision" in t]
-    assert len(decided) > 30 and decided[0]["decision"]["mode"] == "Blindness"
+    ticks = read_log(log)
+    assert len(ticks) == 60
+    first = next(i for i, t in enumerate(ticks) if "decision" in t)
+    assert first <= 10 and ticks[first]["decision"]["mode"] == "Blindness"     # the spec's initial mode
+    assert all("decision" in t or t.get("watchdog") for t in ticks[first:])
+    assert sum("decision" in t for t in ticks[first:]) >= len(ticks[first:]) - 5
 
 
 @pytest.mark.parametrize("site", ["with PyYAML", "without PyYAML"])
@@ -189,15 +249,21 @@ def test_a_broken_mission_or_profile_on_the_robot_names_its_line(robot, tmp_path
         import serial
         os.symlink(serial.__path__[0], only / "serial")
         env, flags = {"PATH": os.environ["PATH"], "PYTHONPATH": str(only)}, ["-S"]
-    cases = [("--mission", "m.json", '{"route": [1, 2\n'), ("--mission", "m.yaml", "route: [1, 2\n"),
-             ("--hardware", "h.yaml", "sensors: {port: x, baud: 9600\n")]
-    for option, name, text in cases:
+    # the unclosed bracket opens on the last line of each; PyYAML says where the stream ended (the
+    # line after the last), the subset reader where the bracket was opened
+    cases = [("--mission", "m.json", '{\n  "route": [1, 2\n', 3, 1),
+             ("--mission", "m.yaml", "# by hand\n# on the robot\nroute: [1, 2\n", 4, 3),
+             ("--hardware", "h.yaml", "# by hand\nperiod_ms: 50\nsensors: {port: x, baud: 9600\n", 4, 3)]
+    for option, name, text, pyyaml_line, subset_line in cases:
         path = tmp_path / name
         path.write_text(text)
         done = subprocess.run([sys.executable, *flags, "-m", "quadruped", option, str(path)],
                               cwd=robot, env=env, capture_output=True, text=True, timeout=60, stdin=subprocess.DEVNULL)
         assert done.returncode == 2 and "Traceback" not in done.stderr, done.stderr
-        assert f"error: {path}: line " in done.stderr, done.stderr     # PyYAML says line 2, miniyaml line 1
+        line = pyyaml_line if site == "with PyYAML" else subset_line
+        said = done.stderr.strip().splitlines()[-1]
+        assert said.startswith(f"python -m quadruped: error: {path}: line {line}") and \
+            not said[len(f"python -m quadruped: error: {path}: line {line}"):][:1].isdigit(), done.stderr
 
 
 # ---------------------------------------------------------------- issue 13: faults the run loop must survive

@@ -168,8 +168,15 @@ def test_bom_and_crlf_are_accepted():
 
 @pytest.mark.parametrize("path", EXAMPLES, ids=lambda p: p.name)
 def test_every_example_spec_parses(path):
+    """Into one item per declaration: in these files each starts a line at column 0 with its
+    keyword, and the keyword names the item's kind (`assert` one of the assertions)."""
     spec_file, diagnostics, _ = parse_text(path.read_text(), str(path))
-    assert diagnostics == [] and spec_file.items
+    assert diagnostics == []
+    keywords = [line.split()[0] for line in path.read_text().splitlines() if re.match(r"[A-Za-z]", line)]
+    kinds = [type(item).__name__ for item in spec_file.items]
+    assert len(kinds) == len(keywords) > 0
+    for keyword, kind in zip(keywords, kinds):
+        assert kind in ("NeverSelects", "SelectsOnlyWhen") if keyword == "assert" else kind == keyword.capitalize()
 
 
 # ---------------------------------------------------------------- syntax errors, in words

@@ -18,13 +18,13 @@ def combine(x: int, y: int) -> int:
 
 def combine_all(vectors, size: int) -> tuple[int, ...]:
     """F(i) = f_1(i) ⊕ f_2(i) ⊕ ...; with no vectors every direction is 0 (0 ⊕ y = y, so
-    starting from the first vector changes nothing). The table interpreter's sum; step.py
-    unrolls the same per mode."""
+    starting from the first vector changes nothing). The table interpreter's sum, by `combine`;
+    step.py unrolls the same per mode."""
     if not vectors:
         return (0,) * size
     out = tuple(vectors[0])
     for v in vectors[1:]:
-        out = tuple([x + y if x * y >= 0 else (x if x < y else y) for x, y in zip(out, v)])
+        out = tuple(map(combine, out, v))
     return out
 
 

@@ -260,8 +260,9 @@ class _Lower:
                 "origins": tuple((float(v(x)), float(v(y))) for x, y in s.origins) or None,
                 "levels": tuple(lv.name for lv in s.levels) if s.kind == "distance" else m.LANDMARK_LEVELS,
                 "thresholds": tuple(v(lv.below) for lv in s.levels if lv.below is not None),
-                # receivers nearest the front first: who names the landmark on a tie
-                "order": tuple(sorted(range(count), key=lambda i: (abs(mounts[i]) if mounts else 0, i))),
+                # receivers nearest the front first (by the angle from it: 350 is 10 from the
+                # front, not 350): who names the landmark on a tie
+                "order": front_order(mounts) if mounts else tuple(range(count)),
                 "range": tuple(v(x) for x in s.range) if s.range else None,
                 "resolution": v(s.resolution) if s.resolution is not None else None,
                 "src": _src(s.span, self.root_dir),
