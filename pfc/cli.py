@@ -37,8 +37,9 @@ def _load_checked(path: str, strict: bool = False):
     return _checked(path, strict)[:3]
 
 
-def _checked(path: str, strict: bool = False):
-    """As _load_checked, and what the checks established (a pfc.check.Report)."""
+def _checked(path: str, strict: bool = False, exhaustive: bool = True):
+    """As _load_checked, and what the checks established (a pfc.check.Report); without
+    `exhaustive`, names, types and machines only."""
     from .check import Report, check_report
     from .diagnostics import render_all
     from .lang.loader import load
@@ -49,7 +50,7 @@ def _checked(path: str, strict: bool = False):
         _fail_usage(unreadable[0].message)
     diagnostics, report = list(loaded.diagnostics), Report()
     if loaded.spec is not None and not any(d.is_error for d in diagnostics):
-        found, report = check_report(loaded.spec)
+        found, report = check_report(loaded.spec, exhaustive)
         diagnostics += found
     if diagnostics:
         click.echo(render_all(diagnostics, loaded.sources), err=True)
@@ -182,22 +183,14 @@ def test(spec, scenarios, select, coverage_path):
       pfc test specs/quadruped.pf
       pfc test specs/quadruped.pf specs/scenarios/quadruped.yaml -k urgent
     """
-    from .check import check_spec
     from .diagnostics import render_all
-    from .lang.loader import load
     from .scenario import default_paths, load_suite, run_suite, sources_of
     from .sim.engine import compiled_controller
     from .yamlfile import YamlError
 
-    loaded = load(spec)
-    if loaded.spec is None and not loaded.sources:
-        _fail_usage(loaded.diagnostics[0].message)
     # names, types and machines, not the exhaustive proofs: `pfc check` is for those
-    diagnostics = list(loaded.diagnostics)
-    if loaded.spec is not None and not any(d.is_error for d in diagnostics):
-        diagnostics += check_spec(loaded.spec, exhaustive=False)
-    if any(d.is_error for d in diagnostics):
-        click.echo(render_all(diagnostics, loaded.sources), err=True)
+    loaded, _, ok, _ = _checked(spec, exhaustive=False)
+    if not ok:
         sys.exit(EXIT_INVALID)
     paths = list(scenarios) or default_paths(spec)
     if not paths:
@@ -474,7 +467,7 @@ def _load_world(path: str, mission: str | None = None, spec=None, strict: bool =
         with open(current, encoding="utf-8", errors="replace") as f:
             click.echo(render_all(list(world.warnings), {current: f.read()}), err=True)
         if strict:
-            click.echo(f"{current}: {len(world.warnings)} warning{'s' * (len(world.warnings) != 1)}, errors under --strict", err=True)
+            click.echo(f"{current}: {_count(len(world.warnings), 'warning')}, errors under --strict", err=True)
             sys.exit(EXIT_INVALID)
     return world
 
@@ -489,7 +482,7 @@ def _fail_yaml(path: str, diagnostics) -> None:
     with open(path, encoding="utf-8", errors="replace") as f:
         source = f.read()
     click.echo(render_all(diagnostics, {path: source}), err=True)
-    click.echo(f"{path}: {len(diagnostics)} error{'s' * (len(diagnostics) != 1)}", err=True)
+    click.echo(f"{path}: {_count(len(diagnostics), 'error')}", err=True)
     sys.exit(EXIT_INVALID)
 
 
