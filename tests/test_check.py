@@ -101,6 +101,21 @@ CASES = [
 ]
 
 
+# the errors a defect brings with it, worked out by hand from the edit: (needle, column, message, hint)
+CONSEQUENCES = {
+    "unknown-direction": [("state Blocked {", 5, "state `Blocked` gives no value for L",
+                           "give each direction a value, or add `else N`")],        # LL is not L
+    "stride-class-gap": [("leftward 1 ..", 9, "stride classes `equal` and `leftward` both hold the difference 1",
+                          None)],                                                   # equal is now 1
+    "guard-reads-unused-sensor": [("heading >= far", 23, "`heading` is a compass: it has no levels to compare",
+                                   "compare distance sensors and landmark receivers; a compass feeds `bearing()`")],
+    "duplicate-state": [("-> Blocked when", 12, "module `Avoid` has no state `Blocked`", None)],   # renamed away
+    "unknown-body-entry": [("    body {", 5, "the body gives no `track`",
+                            "width and length are the footprint, track the distance between the left and "
+                            "right feet, travel the cm one stride level moves its side in one period")],
+}
+
+
 @pytest.mark.parametrize("case", CASES, ids=lambda c: c[0])
 def test_defect_is_reported_at_its_position(tmp_path, case):
     _, old, new, needle, col, message, hint = case
@@ -108,7 +123,9 @@ def test_defect_is_reported_at_its_position(tmp_path, case):
     if case[0] == "guard-reads-unused-sensor":
         text = edit("sensor dist: distance[3] cm {", "sensor heading: compass deg\nsensor dist: distance[3] cm {", text)
     got = [(line, c, msg, h) for _, line, c, msg, h in errors(tmp_path, text)]
-    assert got.count((line_of(text, needle), col, message, hint)) == 1, got      # that error, said once
+    expected = [(line_of(text, needle), col, message, hint)] + \
+        [(line_of(text, n), c, m, h) for n, c, m, h in CONSEQUENCES.get(case[0], [])]
+    assert sorted(got, key=str) == sorted(expected, key=str), got      # that error, said once, and no other
 
 
 def test_a_robot_without_a_body_is_warned_about(tmp_path):
@@ -121,8 +138,8 @@ def test_a_robot_without_a_body_is_warned_about(tmp_path):
 def test_a_receiver_names_one_direction(tmp_path):
     text = edit("sensor dist: distance[3] cm {", "sensor ir: landmark[2] { at 10 -10 guards F+L R }\nsensor dist: distance[3] cm {")
     got = [(msg, line) for _, line, _, msg, _ in errors(tmp_path, text)]
-    assert ("receiver `ir[0]` guards F+L: a receiver names one direction, the one its landmark lies in",
-            line_of(text, "sensor ir")) in got, got
+    assert got == [("receiver `ir[0]` guards F+L: a receiver names one direction, the one its landmark lies in",
+                    line_of(text, "sensor ir"))], got
 
 
 def test_a_broken_group_is_reported_once_at_the_group(tmp_path):
@@ -153,7 +170,7 @@ def test_compass_compared_with_a_level(tmp_path):
 def test_subsumption_must_name_every_module(tmp_path):
     text = edit("arbiter potential", "arbiter subsumption\nsubsumption {\n    Avoid\n    Avoid\n}")
     got = [(line, msg) for _, line, _, msg, _ in errors(tmp_path, text)]
-    assert (line_of(text, "subsumption {") + 2, "module `Avoid` is listed twice in the subsumption list") in got
+    assert got == [(line_of(text, "subsumption {") + 2, "module `Avoid` is listed twice in the subsumption list")], got
     text = edit("arbiter potential", "arbiter subsumption")
     assert [m for *_, m, _ in errors(tmp_path, text)] == [
         "`arbiter subsumption` needs a `subsumption { ... }` priority list"]
@@ -199,7 +216,8 @@ def test_import_of_a_missing_file(tmp_path):
 def test_import_cycle(tmp_path):
     write(tmp_path, 'import "spec.pf"\n', "other.pf")
     got = errors(tmp_path, 'import "other.pf"\n' + MINI)
-    assert any(m.startswith("import cycle: ") and m.endswith("spec.pf") for *_, m, _ in got), got
+    [(_, line, col, m, _)] = got
+    assert m == f"import cycle: {tmp_path}/spec.pf -> {tmp_path}/other.pf -> {tmp_path}/spec.pf", got
 
 
 def test_name_declared_in_two_files(tmp_path):

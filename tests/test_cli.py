@@ -15,15 +15,17 @@ def test_check_the_paper_spec_says_what_it_proved():
     r = run_pfc("check", "specs/quadruped.pf")
     assert r.returncode == 0, r.stderr
     lines = r.stdout.splitlines()
-    assert lines[0] == "specs/quadruped.pf: ok: 3 modules, 28 states, 67 transitions, 3 modes"
-    # the spec's own declarations, copied from specs/quadruped.pf: each is reported as proved
-    assert "  held: Avoid: Urgent only -> RotateLeft, RotateRight" in lines
-    assert "  sound: every state of 4 machines reachable, none a trap" in lines   # 3 modules and the modes
-    proved = lines.index(next(line for line in lines if line.startswith("  proved over ")))
-    assert lines[proved + 1:proved + 4] == ["    never selects each dist <= near", "    selects B only when Avoid in Urgent",
-                                            "    never selects each sweep <= danger"]
-    assert re.match(r"  guards: no two transitions of one priority both hold, in [\d,]+ situations", lines[proved - 1])
-    assert lines[-1] == "  body: every direction's path is seen by an element that forbids it"
+    # the spec's own declarations, copied from specs/quadruped.pf: each is reported as proved,
+    # and nothing else is said
+    assert lines[:3] == ["specs/quadruped.pf: ok: 3 modules, 28 states, 67 transitions, 3 modes",
+                         "  sound: every state of 4 machines reachable, none a trap",     # 3 modules and the modes
+                         "  held: Avoid: Urgent only -> RotateLeft, RotateRight"]
+    assert re.fullmatch(r"  guards: no two transitions of one priority both hold, in [\d,]+ situations "
+                        r"\(each state with each sensor level\)", lines[3])
+    assert re.fullmatch(r"  proved over [\d,]+ reachable configurations:", lines[4])
+    assert lines[5:] == ["    never selects each dist <= near", "    selects B only when Avoid in Urgent",
+                         "    never selects each sweep <= danger",
+                         "  body: every direction's path is seen by an element that forbids it"]
     assert r.stderr == ""
 
 
@@ -49,22 +51,30 @@ def test_check_several_files_one_line_each():
 def test_invalid_spec_exits_1_with_positioned_diagnostics(tmp_path):
     path = write(tmp_path, MINI.replace("-> Clear when", "-> Claer when").replace("L 4,", "L 40,"))
     r = run_pfc("check", path)
-    assert r.returncode == 1
-    lines = r.stderr.splitlines()
-    assert lines[0] == f"{path}:38:9: error[E0301]: potential 40 is outside the declared range -10 .. 10"
-    assert lines[1] == "          L 40, R 3, F -5, B -10"
-    assert lines[2] == "          ^~~~"
-    assert f"{path}:39:12: error[E0205]: module `Avoid` has no state `Claer`" in lines
-    assert "  hint: did you mean `Clear`?" in lines
-    assert lines[-1] == f"{path}: 2 errors, 0 warnings"
-    assert "Traceback" not in r.stderr
+    assert r.returncode == 1 and r.stdout == ""
+    assert r.stderr.splitlines() == [
+        f"{path}:38:9: error[E0301]: potential 40 is outside the declared range -10 .. 10",
+        "          L 40, R 3, F -5, B -10",
+        "          ^~~~",
+        f"{path}:39:12: error[E0205]: module `Avoid` has no state `Claer`",
+        "          -> Claer when dist[1] >= far",
+        "             ^~~~~",
+        "  hint: did you mean `Clear`?",
+        f"{path}: 2 errors, 0 warnings"]
 
 
 def test_usage_errors_exit_2(tmp_path):
-    assert run_pfc("check").returncode == 2
-    assert run_pfc("check", "--no-such-flag", "x.pf").returncode == 2
+    # click's usage errors: the usage line, then what is wrong (click words it, per its version)
+    r = run_pfc("check")
+    lines = r.stderr.splitlines()
+    assert r.returncode == 2 and lines[0] == "Usage: pfc check [OPTIONS] SPECS..." and r.stdout == ""
+    assert lines[-1].startswith("Error: Missing argument") and "SPECS" in lines[-1]
+    r = run_pfc("check", "--no-such-flag", "x.pf")
+    lines = r.stderr.splitlines()
+    assert r.returncode == 2 and lines[0] == "Usage: pfc check [OPTIONS] SPECS..." and r.stdout == ""
+    assert lines[-1].startswith("Error: No such option") and "--no-such-flag" in lines[-1]
     r = run_pfc("check", str(tmp_path / "missing.pf"))
-    assert r.returncode == 2 and "no such file" in r.stderr
+    assert r.returncode == 2 and r.stderr == f"pfc: error: {tmp_path / 'missing.pf'}: no such file\n"
 
 
 def test_strict_makes_warnings_errors(tmp_path):
@@ -83,12 +93,16 @@ def test_fmt_rewrites_in_place_and_is_idempotent(tmp_path):
     messy = MINI.replace("    potential -10 .. 10", "potential   -10..10  # range").replace("F GO, B -10", "F GO B -10")
     path = write(tmp_path, messy)
     r = run_pfc("fmt", "--check", path)
-    assert r.returncode == 1 and "not in canonical form" in r.stderr
+    assert r.returncode == 1 and r.stderr == f"{path}: not in canonical form (run `pfc fmt {path}`)\n"
     assert open(path).read() == messy                          # --check changes nothing
-    # and shows what would change: a unified diff whose patch gives what `pfc fmt` writes
+    # and shows what would change: a unified diff whose patch gives what `pfc fmt` writes; its
+    # changed lines are the two edits and the columns of `at` and `guards` lined up
     lines = r.stdout.splitlines()
     assert lines[0] == f"--- {path}" and lines[1] == f"+++ {path} (pfc fmt)"
-    assert "-potential   -10..10  # range" in lines and "+    potential -10 .. 10    # range" in lines
+    assert [line for line in lines[2:] if line[:1] in "+-"] == [
+        "-potential   -10..10  # range", "+    potential -10 .. 10    # range",
+        "-    at     90  0 -90", "-    guards  L  F   R", "+    at      90   0 -90", "+    guards   L   F   R",
+        "-        F GO B -10, else 0", "+        F GO, B -10, else 0"]
     assert run_pfc("fmt", path).returncode == 0
     once = open(path).read()
     assert "    potential -10 .. 10    # range\n" in once and "F GO, B -10" in once
@@ -126,9 +140,11 @@ def _diagnose_text(tmp_path, text, exhaustive=False):
 
 def test_huge_values_are_rejected_not_looped_over(tmp_path):
     text = MINI.replace("distance[3]", "distance[100000000000000000000]").replace("stride 1 .. 4", "stride 1 .. 1000000000000")
-    msgs = [d.message for d in _diagnose_text(tmp_path, text)]
-    assert "sensor `dist` has 100000000000000000000 elements; 1 .. 64 are allowed" in msgs
-    assert "1000000000000 stride levels are too many (at most 101)" in msgs
+    lines = text.splitlines()
+    assert [(d.message, d.span.line, d.span.column) for d in _diagnose_text(tmp_path, text)] == [
+        ("1000000000000 stride levels are too many (at most 101)", lines.index("    stride 1 .. 1000000000000 start 2 2") + 1, 5),
+        ("sensor `dist` has 100000000000000000000 elements; 1 .. 64 are allowed",
+         lines.index("sensor dist: distance[100000000000000000000] cm {") + 1, 1)]
     # past 4,300 digits Python refuses to convert a number: pfc stops at 100, with the place
     [d] = _diagnose_text(tmp_path, MINI.replace("const GO = 6", "const GO = " + "7" * 5000))
     assert d.message == "this number has 5,000 digits" and (d.span.line, d.span.column) == (1, 12)

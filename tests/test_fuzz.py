@@ -99,6 +99,22 @@ def test_the_judge_catches_what_it_must(tmp_path, monkeypatch):
             judge("world", "worlds/u_trap.yaml", world, timeout=0.5)
 
 
-def test_inputs_are_reproduced_from_seed_and_index(files):
-    assert fuzzing.mutate(SEED, 41, files) == fuzzing.mutate(SEED, 41, files)
-    assert fuzzing.mutate(SEED, 41, files) != fuzzing.mutate(SEED, 42, files)
+def test_inputs_are_reproduced_from_seed_and_index(files, tmp_path):
+    """Another process, hashing strings its own way, asked for inputs 42 then 41 of the same files,
+    makes the same bytes as this one asked for 41 then 42: nothing but (seed, index) chooses them."""
+    import os
+    import pickle
+    import subprocess
+    import sys
+    (tmp_path / "files.pickle").write_bytes(pickle.dumps(files))
+    script = ("import pickle, sys; sys.path.insert(0, sys.argv[1]); import fuzzing; "
+              "files = pickle.load(open(sys.argv[2], 'rb')); "
+              f"out = {{i: fuzzing.mutate({SEED}, i, files) for i in (42, 41, 7)}}; "
+              "pickle.dump(out, open(sys.argv[3], 'wb'))")
+    here = {i: fuzzing.mutate(SEED, i, files) for i in (41, 42, 7)}
+    for hashseed in ("1", "2"):
+        subprocess.run([sys.executable, "-c", script, os.path.dirname(fuzzing.__file__), str(tmp_path / "files.pickle"),
+                        str(tmp_path / "out.pickle")], check=True, timeout=60,
+                       env={**os.environ, "PYTHONHASHSEED": hashseed})
+        assert pickle.loads((tmp_path / "out.pickle").read_bytes()) == here
+    assert len({here[i] for i in here}) == 3           # and each index its own input

@@ -9,7 +9,6 @@ import pytest
 
 from pfc.diagram import COLOURS, to_dot, to_mermaid
 from pfc.lang.loader import load
-from pfc.lang.printer import guard
 
 from conftest import ROOT, run_pfc
 
@@ -32,17 +31,30 @@ def edge_labels(dot: str) -> set[tuple[str, str, str]]:
             for a, b, label in re.findall(r'"([^"]+)" -> "([^"]+)" \[label="((?:[^"\\]|\\.)*)"\]', dot)}
 
 
+TRANSITION = re.compile(r"->\s*(\w+)\s+when\s+(.+?)(?:\s+for\s+(\d+)\s+ticks)?(?:\s+priority\s+(\d+))?\s*(?:#.*)?$")
+
+
 def test_dot_has_every_state_and_every_transition(spec):
+    """Each edge's label is its transition's guard as written in specs/quadruped.pf (the file is
+    in canonical layout), then `for N ticks` and the priority in brackets."""
+    source = (ROOT / "specs/quadruped.pf").read_text().splitlines()
     dot = to_dot(spec)
     edges = edge_labels(dot)
+    drawn = 0
     for k, mod in enumerate(spec.modules):
         for s in mod.states:
             assert node_lines(dot, f"{k}:{s.name}")[0] == s.name
             for t in s.transitions:
-                label = guard(t.guard) + (f" for {t.ticks} ticks" if t.ticks is not None else "") + \
-                    (f" [{t.priority}]" if t.priority is not None else "")
-                assert any(e[:2] == (f"{k}:{s.name}", f"{k}:{t.target}") and e[2] == label
-                           for e in edges), (s.name, t.target, label)
+                assert t.span.line == t.span.end_line, t.span          # one line each in this spec
+                written = TRANSITION.search(source[t.span.line - 1])
+                assert written and written.group(1) == t.target, source[t.span.line - 1]
+                _, when, ticks, priority = written.groups()
+                label = when + (f" for {ticks} ticks" if ticks else "") + (f" [{priority}]" if priority else "")
+                assert (f"{k}:{s.name}", f"{k}:{t.target}", label) in edges, (s.name, t.target, label)
+                drawn += 1
+    # and no edge of a module's machine the spec does not have
+    assert drawn == len([e for e in edges if not e[0].startswith(f"{len(spec.modules)}:")
+                         and not e[0].endswith(":start")]) > 40
     k = len(spec.modules)
     assert node_lines(dot, f"{k}:Blindness") == ["Blindness", "on Avoid, Compass, LMnavi"]
     assert (f"{k}:Arrival", f"{k}:Blindness", "on leg") in edges

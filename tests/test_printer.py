@@ -161,8 +161,11 @@ def test_examples_are_canonical_and_round_trip(path):
     text = path.read_text()
     spec_file, comments = reparse(text)
     assert print_spec(spec_file, comments, text) == text, "run `pfc fmt` on it"
-    again, _ = reparse(text)
-    assert again == spec_file
+    # the model alone (no comments, no source to keep the layout of) prints to a text that
+    # parses back to the same model
+    bare = print_spec(spec_file)
+    again, kept = reparse(bare)
+    assert again == spec_file and kept == []
 
 
 def _scramble(text: str, rnd: random.Random) -> str:

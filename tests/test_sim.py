@@ -2,6 +2,7 @@
 and the robot driven by the compiled package itself."""
 
 import json
+import math
 import re
 
 import pytest
@@ -32,22 +33,42 @@ def test_the_simulated_robot_runs_the_compiled_package(package):
 
 @pytest.mark.parametrize("path", WORLDS, ids=lambda p: p.stem)
 def test_every_bundled_world_runs_headless_with_the_metrics_keys(path, package):
+    package_spec = load(str(ROOT / "specs/quadruped.pf")).spec
     world = load_world(str(path))
     for arbiter in ("potential", "subsumption"):
         metrics, trail = run(package, world, seed=3, arbiter=arbiter, max_time=60)
         assert tuple(metrics) == METRIC_KEYS
         assert metrics["arbiter"] == arbiter and metrics["seed"] == 3
-        assert isinstance(metrics["reached_goal"], bool) and metrics["ticks"] > 0
+        assert isinstance(metrics["reached_goal"], bool) and 0 < metrics["ticks"] <= 300      # 60 s at 0.2 s
         assert metrics["time_s"] == pytest.approx(metrics["ticks"] * 0.2)
-        json.dumps(metrics)
+        # how it ended agrees with the run's length: only a timeout uses all 300 ticks
+        assert metrics["reached_goal"] == (metrics["outcome"] == "goal")
+        assert (metrics["outcome"] == "timeout") == (metrics["ticks"] == 300)
+        if metrics["outcome"] == "wedged":      # blocked in every tick of the last 5 s
+            assert metrics["blocked_ticks"] >= 25
+        assert metrics["collisions"] <= metrics["blocked_ticks"] <= metrics["ticks"]
+        assert (metrics["min_clearance_cm"] == 0) == (metrics["blocked_ticks"] > 0)
+        assert metrics["final_mode"] in {m.name for m in package_spec.modes}
+        # the path length measured again from the trail the run left (its points rounded to 0.1 cm)
+        assert trail[0] == tuple(world.start) and len(trail) <= metrics["ticks"] + 1
+        walked = sum(math.dist(a, b) for a, b in zip(trail, trail[1:]))
+        assert metrics["path_length_cm"] == pytest.approx(walked, abs=0.1 * len(trail) ** 0.5 + 0.1)
+        assert json.loads(json.dumps(metrics)) == metrics
 
 
 def test_same_seed_same_run_byte_for_byte(tmp_path):
+    import os
+    import subprocess
+    from conftest import pfc_command
     outs = []
     for i in range(2):
         trace = tmp_path / f"t{i}.jsonl"
-        r = run_pfc("sim", "specs/quadruped.pf", "--world", "specs/worlds/t_junction.yaml", "--headless",
-                    "--json", "--seed", "7", "--max-time", "40", "--trace", str(trace))
+        # two processes, each hashing strings its own way: nothing may hang on a set's order
+        r = subprocess.run(pfc_command() + ["sim", "specs/quadruped.pf", "--world", "specs/worlds/t_junction.yaml",
+                                            "--headless", "--json", "--seed", "7", "--max-time", "40",
+                                            "--trace", str(trace)],
+                           cwd=ROOT, capture_output=True, text=True, timeout=60,
+                           env={**os.environ, "PYTHONHASHSEED": str(i + 1)})
         assert r.returncode == 0, r.stderr
         outs.append((r.stdout, trace.read_bytes()))
     assert outs[0] == outs[1]
@@ -59,32 +80,53 @@ def test_same_seed_same_run_byte_for_byte(tmp_path):
     assert set(first) == {"tick", "time_s", "x", "y", "heading", "readings", "decision", "collisions",
                           "blocked_ticks"}
     assert first["decision"]["behavior"] == "GoForward"
-    other = run_pfc("sim", "specs/quadruped.pf", "--world", "specs/worlds/t_junction.yaml", "--headless",
-                    "--json", "--seed", "8", "--max-time", "40")
-    assert other.stdout != outs[0][0]          # the seed matters
+
+
+def test_the_seed_drives_the_noise_and_nothing_else(package):
+    """Without noise (every figure of the profile's noise 0) two seeds give the same run; with the
+    datasheets' noise they part at once, in the first tick's readings."""
+    from pfc.sim.engine import SimProfile
+    world = load_world(str(ROOT / "specs/worlds/t_junction.yaml"))
+    quiet = SimProfile(distance_noise=0.0, compass_noise_deg=0.0, frame_dropout=0.0, slip=0.0)
+    runs = {seed: run(package, world, seed=seed, max_time=40, profile=quiet) for seed in (7, 8)}
+    (m7, trail7), (m8, trail8) = runs[7], runs[8]
+    assert {**m7, "seed": 8} == m8 and trail7 == trail8 and len(trail7) > 50
+    first = {seed: Simulation(package, world, seed=seed).step()[0] for seed in (7, 8)}
+    assert first[7]["dist"] != first[8]["dist"]
+    assert run(package, world, seed=7, max_time=40)[1] != run(package, world, seed=8, max_time=40)[1]
 
 
 @pytest.mark.parametrize("spec", ["specs/quadruped.pf", "tests/specs/quadruped_before.pf"])
 def test_walls_are_never_crossed_and_contacts_are_counted(spec, tmp_path):
-    """The revised spec keeps clear of everything; the paper's spec as it was runs into the first
-    obstacle (its front corners are blind) and is counted doing so. Neither ever crosses a wall."""
+    """The revised spec keeps clear of everything; the paper's spec as it was runs into the second
+    obstacle (its front corners are blind), then into the left wall, where it is wedged, and each
+    contact is counted once. Neither ever crosses a wall."""
+    from pfc.sim.geometry import clearance
     loaded = load(str(ROOT / spec))
     pkg = compiled_controller(loaded.spec, loaded.sources, str(tmp_path))
     world = load_world(str(ROOT / "specs/worlds/paper_corridor.yaml"))
     sim = Simulation(pkg, world, seed=1)
-    blocked = 0
+    blocked = onsets = 0
+    touching = False           # counted here from the footprint's clearance, not the engine's contact flag
     for _ in range(900):
         sim.step()
         blocked += sim.blocked
         assert 0 < sim.x < world.size[0] and 0 < sim.y < world.size[1]
         assert not footprint_hits(world.segments, world.obstacles, sim.x, sim.y, sim.heading, sim.footprint)
+        # a contact begins with a blocked tick and lasts until the body is 0.5 cm clear
+        if sim.blocked:
+            onsets += not touching
+            touching = True
+        elif touching:
+            touching = clearance(world.segments, sim.x, sim.y, sim.heading, sim.footprint) < 0.5
         if sim.done:
             break
-    assert blocked == sim.blocked_ticks
+    assert blocked == sim.blocked_ticks and sim.collisions == onsets
     if spec == "specs/quadruped.pf":
         assert sim.collisions == 0 and sim.blocked_ticks == 0 and sim.min_clear > 0
     else:
-        assert sim.collisions >= 1 and sim.blocked_ticks >= sim.collisions and sim.min_clear == 0.0
+        # the obstacle, then the wall (the contacts themselves are counted independently above)
+        assert sim.collisions >= 2 and sim.outcome == "wedged" and sim.min_clear == 0.0
 
 
 def test_distance_sensors_see_a_wall_ahead(package, tmp_path):
@@ -217,21 +259,41 @@ def test_clearance_agrees_with_sampling_the_footprint_outline():
             assert abs(got - min(point_segment(px, py, *seg) for px, py in outline)) < 0.5
 
 
+def _modes_and_landmarks_seen(trace):
+    """Per tick of a trace: the mode, and the IDs of the landmarks the receivers got a frame of."""
+    out = []
+    for line in trace.read_text().splitlines()[1:]:
+        t = json.loads(line)
+        frames = [f for r in t["readings"]["ir"] if r for f in (r if isinstance(r, list) else [r])]
+        out.append((t["decision"]["mode"], {f["id"] for f in frames}))
+    return out
+
+
 def test_a_mission_file_replaces_the_worlds_mission(tmp_path):
+    """The world's route is 1, 2, 3; a mission file's 1, 3 makes landmark 2 no leg's: its beam
+    still reaches the receivers, but the controller follows the leg's landmark only, so the
+    robot never leaves `Blindness` for `Found` (within 60 s it gets nowhere near landmark 3)."""
     base = ["sim", "specs/quadruped.pf", "--world", "specs/worlds/t_junction.yaml", "--headless", "--json",
             "--max-time", "60"]
-    plain = run_pfc(*base)
+    plain = run_pfc(*base, "--trace", str(tmp_path / "plain.jsonl"))
     assert plain.returncode == 0, plain.stderr
     # a world file's mission section works as a mission file: the same run
     same = run_pfc(*base, "--mission", "specs/worlds/t_junction.yaml")
     assert same.returncode == 0 and same.stdout == plain.stdout
     world = load_world(str(ROOT / "specs/worlds/t_junction.yaml"))
     first, *_, last = world.mission["route"]
+    assert (first, last) == (1, 3)
     direct = write(tmp_path, f"route: [{first}, {last}]\n", "direct.yaml")
-    other = run_pfc(*base, "--mission", str(direct))
+    other = run_pfc(*base, "--mission", str(direct), "--trace", str(tmp_path / "direct.jsonl"))
     assert other.returncode == 0 and json.loads(other.stdout).keys() == json.loads(plain.stdout).keys()
-    assert other.stdout != plain.stdout       # one leg straight to the last landmark: another run
-    # pfc compare flies the mission file's route too, in every worker
+    seen_plain = _modes_and_landmarks_seen(tmp_path / "plain.jsonl")
+    seen_direct = _modes_and_landmarks_seen(tmp_path / "direct.jsonl")
+    found = next(i for i, (mode, _) in enumerate(seen_plain) if mode == "Found")
+    assert 2 in seen_plain[found][1] and all(mode == "Blindness" for mode, _ in seen_plain[:found])
+    assert any(2 in ids for _, ids in seen_direct) and all(mode == "Blindness" for mode, _ in seen_direct)
+    assert not any(3 in ids for _, ids in seen_direct)
+    assert (json.loads(plain.stdout)["final_mode"], json.loads(other.stdout)["final_mode"]) == ("Found", "Blindness")
+    # pfc compare flies the mission file's route too, in every worker, as `pfc sim` does
     runs = {}
     for mission in (None, str(direct)):
         args = ["compare", "specs/quadruped.pf", "--world", "specs/worlds/t_junction.yaml", "--seeds", "1",
@@ -239,8 +301,11 @@ def test_a_mission_file_replaces_the_worlds_mission(tmp_path):
         r = run_pfc(*args)
         assert r.returncode == 0, r.stderr
         runs[mission] = json.loads(r.stdout)
-    assert len(runs[None]["runs"]) == len(runs[str(direct)]["runs"]) == 2
-    assert runs[None]["runs"] != runs[str(direct)]["runs"]
+    assert [(r["arbiter"], r["final_mode"]) for r in runs[None]["runs"]] == [("potential", "Found"),
+                                                                             ("subsumption", "Found")]
+    assert [(r["arbiter"], r["final_mode"]) for r in runs[str(direct)]["runs"]] == [("potential", "Blindness"),
+                                                                                    ("subsumption", "Blindness")]
+    assert runs[None]["runs"][0] == json.loads(plain.stdout) and runs[str(direct)]["runs"][0] == json.loads(other.stdout)
 
 
 @pytest.mark.parametrize("text, line, col, message", [

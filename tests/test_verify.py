@@ -29,6 +29,27 @@ BROKEN = [
 ]
 
 
+# what each variant breaks, worked out from the edit: (severity, message, the line it points at)
+VERDICTS = {
+    "": [],                                                     # the paper's spec: both properties hold
+    "    always { each dist <= near: VETO }\n": [              # no veto: a near direction can win
+        ("error", "property fails: never selects each dist <= near", "assert never selects each dist <= near")],
+    "F 8, FL 2, FR 2, L -5, R -5, BL -10, B -10, BR -10": [     # Narrow pulls backwards: B outside Urgent
+        ("error", "property fails: selects B only when Avoid in Urgent", "assert selects B only when Avoid in Urgent")],
+    "-> Short when any ir == short priority 1": [               # two guards overlap, neither first
+        ("warning", "in state `None` of `LMnavi`, the transitions to `Short` and `Wide` can both fire, and "
+                    "neither has a higher priority", "        -> Wide when any ir == wide")],
+    # Narrow entered on other readings: its vector and the veto still keep both properties
+    "dist[0] <= mid and dist[6] <= mid": [],
+}
+
+
+def expected_verdicts(text, old):
+    lines = text.splitlines()
+    return [(sev, msg, lines.index(next(line for line in lines if line.startswith(needle))) + 1)
+            for sev, msg, needle in VERDICTS[old]]
+
+
 def verified(tmp_path, text):
     loaded = load(write(tmp_path, text))
     assert loaded.spec is not None and not loaded.diagnostics
@@ -212,7 +233,15 @@ def test_module_by_module_proves_what_the_joint_search_proves(tmp_path, variant)
 
     coarse.reachable = too_big
     # the same verdicts, and each counterexample as confirmed on the compiled controller
-    assert [(d.message, d.notes[-1:]) for d in coarse.run()] == joint and coarse.stats.per_module
+    found = coarse.run()
+    assert [(d.message, d.notes[-1:]) for d in found] == joint and coarse.stats.per_module
+    # the verdicts the edit calls for, and each counterexample real: fed from power-on to a
+    # fresh compiled controller, it selects what the search said
+    text = PAPER.replace(old, new, 1)
+    assert [(d.severity, d.message, d.span.line) for d in found] == expected_verdicts(text, old)
+    assert len(coarse.stats.counterexamples) == sum(sev == "error" for sev, *_ in VERDICTS[old])
+    for case in coarse.stats.counterexamples:
+        assert run_from_power_on(spec, case)[0].direction == case["selects"]
 
 
 @pytest.mark.parametrize("variant", BROKEN)
@@ -232,6 +261,9 @@ def test_trying_one_level_per_class_finds_what_trying_every_level_finds(tmp_path
                  [(d.severity, d.message, d.span) for d in found])
     assert by[reduced] == by[full]
     assert reduced.stats.readings < full.stats.readings / 5
+    # and both are right: the verdicts the edit calls for
+    assert [(sev, msg, span.line) for sev, msg, span in by[full][3]] == \
+        expected_verdicts(PAPER.replace(old, new, 1), old)
 
 
 # --------------------------------------------------------------- counterexamples from power-on

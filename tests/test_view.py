@@ -59,16 +59,16 @@ def test_live_view_pause_step_resize_and_quit(tmp_path):
         screen = term.wait_for(r"tick \d+")
         for label in ("mode", "command", "strides", "Avoid", "Compass", "LMnavi", "F  FL   L  BL   B  BR   R  FR"):
             assert label in screen, label
-        assert "#" in screen and "↑" in screen or re.search("[↑↗→↘↓↙←↖]", screen)
         term.keys("Space")
-        paused = term.wait_for("paused")
-        time.sleep(0.4)
+        term.wait_for("paused")
+        time.sleep(0.4)                               # a tick drawn as the key came has settled
         before = tick(term.screen())
+        time.sleep(1.0)                               # five periods of 0.2 s at real time
         assert tick(term.screen()) == before          # paused: time stands still
         term.keys("n")
         term.wait_for(rf"tick {before + 1}\b")
         term.keys("n")
-        term.wait_for(rf"tick {before + 2}\b")
+        stepped = term.wait_for(rf"tick {before + 2}\b")
         term.resize(50, 12)
         term.wait_for("terminal too small: 50x12")
         term.resize(130, 40)
@@ -79,9 +79,26 @@ def test_live_view_pause_step_resize_and_quit(tmp_path):
         lines = trace.read_text().splitlines()
         assert json.loads(lines[0])["pfc_trace"] == 1
         assert len(lines) - 1 == before + 2 and json.loads(lines[-1])["tick"] == before + 2
-        assert "paused" in paused
+        # the robot on the map: one arrow, pointing the trace's heading, where the trace puts it
+        # within the world's border as drawn (y = 0 at the bottom wall, x = 0 at the left one)
+        last = json.loads(lines[-1])
+        assert_robot_drawn(stepped, last["x"], last["y"], last["heading"], (600, 560), map_cols=130 - 52)
     finally:
         term.close()
+
+
+def assert_robot_drawn(screen, x, y, heading, size, map_cols):
+    rows = screen.splitlines()
+    walls = [i for i, line in enumerate(rows) if line.startswith("#" * 20)]
+    top, bottom = walls[0], walls[-1]
+    right = len(rows[top][:map_cols].rstrip()) - 1
+    arrows = [(r, c, ch) for r, line in enumerate(rows) for c, ch in enumerate(line[:map_cols]) if ch in "↑↗→↘↓↙←↖"]
+    assert len(arrows) == 1, (arrows, screen)
+    [(r, c, ch)] = arrows
+    # compass headings clockwise from up, in 45 degree sectors centred on the arrows
+    assert ch == "↑↗→↘↓↙←↖"[int((heading % 360 + 22.5) // 45) % 8], (ch, heading)
+    w, h = size
+    assert abs(c - x / w * right) <= 1.5 and abs(r - (bottom - y / h * (bottom - top))) <= 1.5, (r, c, x, y, screen)
 
 
 LEVEL = {"d": (0, 15), "n": (15, 30), "m": (30, 50), "f": (50, 10 ** 9)}    # specs/quadruped.pf's dist levels
