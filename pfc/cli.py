@@ -183,8 +183,7 @@ def test(spec, scenarios, select, coverage_path):
       pfc test specs/quadruped.pf
       pfc test specs/quadruped.pf specs/scenarios/quadruped.yaml -k urgent
     """
-    from .diagnostics import render_all
-    from .scenario import default_paths, load_suite, run_suite, sources_of
+    from .scenario import default_paths, load_suite, run_suite
     from .sim.engine import compiled_controller
     from .yamlfile import YamlError
 
@@ -201,10 +200,7 @@ def test(spec, scenarios, select, coverage_path):
         try:
             suites.append(load_suite(path, package.tables))
         except YamlError as e:
-            if any(d.span is None for d in e.diagnostics):
-                _fail_usage(next(d for d in e.diagnostics if d.span is None).message)
-            click.echo(render_all(e.diagnostics, sources_of(e.diagnostics)), err=True)
-            click.echo(f"{path}: {_count(len(e.diagnostics), 'error')}", err=True)
+            _print_yaml(path, e.diagnostics)
             invalid += 1
     if select is not None and suites and not any(select.lower() in s.name.lower()
                                                  for suite in suites for s in suite.scenarios):
@@ -445,7 +441,7 @@ def explain(code):
 def _load_world(path: str, mission: str | None = None, spec=None, strict: bool = False):
     """The world, its mission replaced by the mission file's if one is given, the start checked
     against the spec's body; exit 1 on errors (and, with `strict`, on warnings)."""
-    from .diagnostics import render_all
+    from .diagnostics import render_all, sources_of
     from .sim.world import WorldError, load_mission, load_world
 
     footprint = None
@@ -464,8 +460,7 @@ def _load_world(path: str, mission: str | None = None, spec=None, strict: bool =
         click.echo(f"pfc: note: {spec.path} declares no mission, so no run reaches a goal: each runs to "
                    "--max-time (or until the robot is wedged) and reports reached_goal false", err=True)
     if world.warnings:
-        with open(current, encoding="utf-8", errors="replace") as f:
-            click.echo(render_all(list(world.warnings), {current: f.read()}), err=True)
+        click.echo(render_all(list(world.warnings), sources_of(world.warnings)), err=True)
         if strict:
             click.echo(f"{current}: {_count(len(world.warnings), 'warning')}, errors under --strict", err=True)
             sys.exit(EXIT_INVALID)
@@ -474,16 +469,20 @@ def _load_world(path: str, mission: str | None = None, spec=None, strict: bool =
 
 def _fail_yaml(path: str, diagnostics) -> None:
     """Print a YAML file's diagnostics with its lines and exit 1 (2 if it cannot be read)."""
-    from .diagnostics import render_all
+    _print_yaml(path, diagnostics)
+    sys.exit(EXIT_INVALID)
+
+
+def _print_yaml(path: str, diagnostics) -> None:
+    """A YAML file's diagnostics with the lines they point at, and their count (exit 2 if the
+    file cannot be read at all)."""
+    from .diagnostics import render_all, sources_of
 
     unreadable = [d for d in diagnostics if d.span is None]
     if unreadable:
         _fail_usage(unreadable[0].message)
-    with open(path, encoding="utf-8", errors="replace") as f:
-        source = f.read()
-    click.echo(render_all(diagnostics, {path: source}), err=True)
+    click.echo(render_all(diagnostics, sources_of(diagnostics)), err=True)
     click.echo(f"{path}: {_count(len(diagnostics), 'error')}", err=True)
-    sys.exit(EXIT_INVALID)
 
 
 @main.command()

@@ -96,6 +96,20 @@ def use_color(stream=None, environ=None) -> bool:
     return bool(isatty and isatty())
 
 
+def sources_of(diagnostics) -> dict:
+    """{path: text} of every file the diagnostics point into (a world and its mission file, a
+    scenario file and the worlds it runs), for render_all; bytes that are not UTF-8 are shown
+    replaced, and a file that can no longer be read shows no lines."""
+    out = {}
+    for d in diagnostics:
+        if d.span is not None and d.span.path not in out:
+            try:
+                out[d.span.path] = read_file(d.span.path).decode("utf-8", "replace")
+            except OSError:
+                out[d.span.path] = ""
+    return out
+
+
 def did_you_mean(name: str, candidates: Iterable[str]) -> str | None:
     """A hint naming the closest candidate, if one is close enough to be a typo.
 

@@ -620,12 +620,3 @@ def default_paths(spec_path: str) -> list[str]:
         return []
     mine = [n for n in names if n == f"{stem}.yaml" or n.startswith(f"{stem}.") and n.endswith(".yaml")]
     return [os.path.join(folder, n) for n in sorted(mine, key=lambda n: (n != f"{stem}.yaml", n))]
-
-
-def sources_of(diagnostics) -> dict:
-    """{path: text} of the files the diagnostics point into (a scenario file, the worlds it runs)."""
-    out = {}
-    for d in diagnostics:
-        if d.span is not None and d.span.path not in out:
-            out[d.span.path] = read_text(d.span.path, "scenario")[0] or ""
-    return out
