@@ -438,6 +438,27 @@ def explain(code):
     click.echo(text)
 
 
+def _scheduler_address(ctx, param, value):
+    """A Dask scheduler's address: tcp://HOST:PORT (a bare HOST:PORT means tcp)."""
+    if value is None:
+        return None
+    address = value if "://" in value else "tcp://" + value
+    scheme, _, rest = address.partition("://")
+    host, _, port = rest.rpartition(":")
+    if scheme not in ("tcp", "tls", "inproc", "ucx", "ws", "wss") or not host or not port.isdigit():
+        raise click.BadParameter(f"{value!r} is not a scheduler address; give tcp://HOST:PORT", param=param)
+    return address
+
+
+def _runner(jobs: int, scheduler: str | None):
+    """Where runs go: the Dask cluster at `scheduler`, or `jobs` local processes."""
+    from .sim import batch
+    try:
+        return batch.pool(jobs, scheduler)
+    except batch.ClusterError as e:
+        _fail_usage(str(e))
+
+
 def _load_world(path: str, mission: str | None = None, spec=None, strict: bool = False):
     """The world, its mission replaced by the mission file's if one is given, the start checked
     against the spec's body; exit 1 on errors (and, with `strict`, on warnings)."""
@@ -663,13 +684,15 @@ def monitor(address, world_path):
 @click.option("--mission", type=click.Path(dir_okay=False), help="A mission file (YAML) instead of the world's.")
 @click.option("--seeds", type=click.IntRange(1, 100_000), default=20, show_default=True, help="Runs per arbiter.")
 @click.option("--jobs", type=click.IntRange(1, 256), default=1, show_default=True, help="Parallel processes.")
+@click.option("--scheduler", metavar="tcp://HOST:PORT", callback=_scheduler_address,
+              help="Run each run as a task on this Dask scheduler's workers instead (pip install 'pfc[cluster]').")
 @click.option("--max-time", type=float, default=600.0, show_default=True, help="Simulated seconds per run.")
 @click.option("--json", "as_json", is_flag=True, help="Print the summary (and every run) as JSON.")
 @click.option("--plot", type=click.Path(dir_okay=False), help="Draw both arbiters' tracks to this PNG.")
 @click.option("--strict", is_flag=True, help="Treat warnings (the spec's, the world's) as errors.")
 @click.option("--coverage", "coverage_path", type=click.Path(dir_okay=False),
               help="Save the runs' coverage here (JSON) for `pfc coverage --from`.")
-def compare(spec, world_path, mission, seeds, jobs, max_time, as_json, plot, strict, coverage_path):
+def compare(spec, world_path, mission, seeds, jobs, scheduler, max_time, as_json, plot, strict, coverage_path):
     """Compare PF and subsumption over many seeds.
 
     Runs both arbiters on one world, one run per seed, in parallel, and prints their success
@@ -678,11 +701,11 @@ def compare(spec, world_path, mission, seeds, jobs, max_time, as_json, plot, str
     \b
       pfc compare specs/quadruped.pf --world specs/worlds/u_trap.yaml --seeds 20
       pfc compare specs/quadruped.pf --world specs/worlds/paper_corridor.yaml --plot runs.png
+      pfc compare specs/quadruped.pf --world specs/worlds/u_trap.yaml --scheduler tcp://10.0.0.5:8786
     """
     import json
 
     from .sim import batch
-    from .sim.engine import compiled_controller
 
     loaded, _, ok = _load_checked(spec, strict)
     if not ok:
@@ -690,20 +713,23 @@ def compare(spec, world_path, mission, seeds, jobs, max_time, as_json, plot, str
     if loaded.spec.subsumption is None:
         _fail_usage(f"{spec} declares no `subsumption` list to compare with")
     world = _load_world(world_path, mission, loaded.spec, strict)
-    package = compiled_controller(loaded.spec, loaded.sources)
     recorder = None
     if coverage_path:
         from .coverage import Recorder
         recorder = Recorder()
-    if as_json:
-        results = batch.compare(package, world, seeds, jobs, max_time, recorder=recorder)
-    else:
-        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
-        with Progress("[progress.description]{task.description}", BarColumn(), MofNCompleteColumn(),
-                      TimeElapsedColumn(), transient=True) as bar:
-            task = bar.add_task(f"{world.name}: 2 arbiters x {seeds} seeds", total=2 * seeds)
-            results = batch.compare(package, world, seeds, jobs, max_time,
-                                    progress=lambda: bar.advance(task), recorder=recorder)
+    runner = _runner(jobs, scheduler)
+    try:
+        if as_json:
+            results = batch.compare(loaded, world, seeds, runner, max_time, recorder=recorder)
+        else:
+            from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
+            with Progress("[progress.description]{task.description}", BarColumn(), MofNCompleteColumn(),
+                          TimeElapsedColumn(), transient=True) as bar:
+                task = bar.add_task(f"{world.name}: 2 arbiters x {seeds} seeds", total=2 * seeds)
+                results = batch.compare(loaded, world, seeds, runner, max_time,
+                                        progress=lambda: bar.advance(task), recorder=recorder)
+    finally:
+        runner.close()
     summary = batch.summarise(results)
     if coverage_path:
         _write_output(coverage_path, json.dumps(recorder.data, sort_keys=True) + "\n")
@@ -733,6 +759,152 @@ def compare(spec, world_path, mission, seeds, jobs, max_time, as_json, plot, str
     Console().print(table)
     if plot:
         click.echo(f"wrote {plot}")
+
+
+class _GreedyOptions(click.Command):
+    """A command whose options in `greedy` take every value up to the next option:
+    `--worlds a.yaml b.yaml --seeds 5` is `--worlds a.yaml --worlds b.yaml --seeds 5`."""
+    greedy = ("--worlds", "--holdout")
+
+    def parse_args(self, ctx, args):
+        out, taking, took = [], None, True
+        for arg in args:
+            if arg.startswith("-") and arg != "-":
+                if not took:
+                    raise click.BadOptionUsage(taking, f"Option '{taking}' requires an argument.", ctx)
+                taking, took = (arg, False) if arg in self.greedy else (None, True)
+                if taking is None:
+                    out.append(arg)
+            elif taking is not None:
+                out += [taking, arg]
+                took = True
+            else:
+                out.append(arg)
+        if not took:
+            raise click.BadOptionUsage(taking, f"Option '{taking}' requires an argument.", ctx)
+        return super().parse_args(ctx, out)
+
+
+@main.command(cls=_GreedyOptions)
+@click.argument("spec", **SPEC_FILE)
+@click.option("--worlds", "world_paths", multiple=True, required=True, **YAML_FILE,
+              help="Search on these worlds: --worlds A.yaml B.yaml ...")
+@click.option("--holdout", "holdout_paths", multiple=True, **YAML_FILE,
+              help="Report on these worlds too, never searched on: --holdout C.yaml ...")
+@click.option("--seeds", type=click.IntRange(1, 10_000), default=5, show_default=True, help="Runs per world and candidate.")
+@click.option("--trials", type=click.IntRange(1, 100_000), default=30, show_default=True,
+              help="Candidates in all, the spec as written first (a resumed study counts those it holds).")
+@click.option("-o", "--output", type=click.Path(dir_okay=False), help="Write the tuned spec here.")
+@click.option("--study", "study_path", type=click.Path(dir_okay=False),
+              help="Keep the study in this SQLite file; an interrupted tune resumes from it.")
+@click.option("--seed", type=int, default=0, show_default=True, help="The sampler's seed.")
+@click.option("--jobs", type=click.IntRange(1, 256), default=1, show_default=True, help="Parallel processes.")
+@click.option("--scheduler", metavar="tcp://HOST:PORT", callback=_scheduler_address,
+              help="Run each run as a task on this Dask scheduler's workers instead (pip install 'pfc[cluster]').")
+@click.option("--max-time", type=float, default=600.0, show_default=True, help="Simulated seconds per run.")
+@click.option("--plots", "plots_dir", type=click.Path(file_okay=False),
+              help="Draw the search's history, the constants' importances and the tracks before and after here.")
+@click.option("--json", "as_json", is_flag=True, help="Print the outcome as JSON.")
+def tune(spec, world_paths, holdout_paths, seeds, trials, output, study_path, seed, jobs, scheduler, max_time,
+         plots_dir, as_json):
+    """Tune SPEC's `tune` constants for success on a set of worlds.
+
+    Tries candidate values of the constants the spec marks (`const X = 6 tune 2 .. 10`) with
+    optuna's TPE sampler, the spec as written first. Every candidate, printed by pfc's printer,
+    must pass what `pfc check --strict` demands before it is simulated; one that does not is
+    counted as unsafe and never scored. Safe ones run on every --worlds world for every seed,
+    scored by success, then blocked ticks and collisions, then time. --holdout worlds judge the
+    best candidate against the spec as written, unseen by the search.
+
+    \b
+      pfc tune specs/quadruped.pf --worlds specs/worlds/u_trap.yaml specs/worlds/t_junction.yaml \\
+          --holdout specs/worlds/paper_corridor.yaml --trials 40 --study tune.db -o tuned.pf
+    """
+    import json
+
+    from . import tune as tuning
+
+    loaded, _, ok, _ = _checked(spec, strict=True, exhaustive=False)
+    if not ok:
+        sys.exit(EXIT_INVALID)
+    worlds = [_load_world(path, None, loaded.spec, strict=True) for path in world_paths]
+    holdouts = [_load_world(path, None, loaded.spec, strict=True) for path in holdout_paths]
+    names = [w.name for w in worlds + holdouts]
+    if len(set(names)) < len(names):
+        _fail_usage("two worlds share a name: " + ", ".join(sorted({n for n in names if names.count(n) > 1})))
+    arbiter = loaded.spec.arbiter.kind if loaded.spec.arbiter else "potential"
+    runner = _runner(jobs, scheduler)
+    try:
+        try:
+            tuner = tuning.Tuner(loaded, worlds, seeds, runner, max_time, seed, study_path, arbiter)
+        except tuning.TuneError as e:
+            _fail_usage(str(e))
+        try:
+            _tune_search(tuner, trials, as_json)
+        except KeyboardInterrupt:
+            held = len(tuner.finished())
+            where = (f"; `pfc tune` with the same arguments resumes from {study_path}" if study_path
+                     else " (give --study FILE to be able to resume)")
+            click.echo(f"pfc: interrupted after {_count(held, 'candidate')} of {trials}{where}", err=True)
+            sys.exit(130)
+        outcome = tuning.outcome(tuner, holdouts, trails=plots_dir is not None)
+    finally:
+        runner.close()
+    if outcome["candidates"][0]["unsafe"]:
+        click.echo(f"pfc: {spec} as written fails `pfc check --strict`:\n  "
+                   + "\n  ".join(outcome["candidates"][0]["unsafe"]), err=True)
+        sys.exit(EXIT_INVALID)
+    tuned = tuning.candidate(loaded, outcome["best"]["values"])
+    if output:
+        _write_output(output, tuned)
+    if plots_dir:
+        import os
+        try:
+            os.makedirs(plots_dir, exist_ok=True)
+        except OSError as e:
+            _fail_usage(f"{plots_dir}: cannot create: {e.strerror or e}")
+        for name, data in tuning.plots(tuner, outcome, holdouts).items():
+            _write_output(os.path.join(plots_dir, name), data)
+    outcome.pop("tracks", None)
+    if as_json:
+        click.echo(json.dumps(outcome, sort_keys=True))
+        return
+    tuning.report(outcome, tuning.diff(loaded, outcome["before"]["values"], outcome["best"]["values"]))
+    if output:
+        click.echo(f"wrote {output}")
+    if plots_dir:
+        click.echo(f"wrote the plots to {plots_dir}")
+
+
+def _tune_search(tuner, trials: int, quiet: bool):
+    """Candidates until `trials` are held, with a progress bar (unless quiet)."""
+    if quiet:
+        while len(tuner.finished()) < trials:
+            tuner.step()
+        return
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
+
+    runs = len(tuner.worlds) * tuner.seeds
+    with Progress("[progress.description]{task.description}", BarColumn(), MofNCompleteColumn(),
+                  TimeElapsedColumn(), transient=True) as bar:
+        held = len(tuner.finished())
+        overall = bar.add_task(_best_so_far(tuner), total=trials, completed=min(held, trials))
+        current = bar.add_task("  runs of this candidate", total=runs)
+        while len(tuner.finished()) < trials:
+            bar.reset(current, total=runs)
+            tuner.step(progress=lambda: bar.advance(current))
+            bar.update(overall, completed=len(tuner.finished()), description=_best_so_far(tuner))
+
+
+def _best_so_far(tuner) -> str:
+    found = tuner.candidates()
+    scored = [c for c in found if c.score is not None]
+    unsafe = sum(c.unsafe is not None for c in found)
+    if not scored:
+        return f"candidates ({unsafe} unsafe)"
+    best = max(scored, key=lambda c: (c.score, -c.number))
+    rate = sum(s["success_rate"] * s["runs"] for s in best.per_world.values()) / sum(s["runs"] for s in best.per_world.values())
+    return f"candidates: best so far #{best.number}, {rate:.0%} success ({unsafe} unsafe)"
 
 
 @main.command()

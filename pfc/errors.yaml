@@ -393,6 +393,16 @@ codes:
           command SpinLeft { gait rotate left 45 }
           command SpinRight { gait rotate right 45 }
       }
+  E0215:
+    title: a tune range that cannot hold its constant
+    text: |-
+      `const NAME = VALUE tune LO .. HI step S` lets `pfc tune` give the constant any of LO, LO + S,
+      ..., HI. The range must hold at least two values, end on its grid (HI - LO a multiple of S)
+      and hold VALUE, so that the spec as written is one of the candidates.
+    error: |
+      const GO = 6 tune 8 .. 12
+    fix: |
+      const GO = 6 tune 2 .. 10 step 2
   E0301:
     title: a number out of its range
     text: |-

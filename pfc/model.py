@@ -456,10 +456,23 @@ class Import:
 
 
 @dataclass(frozen=True)
+class Tune:
+    """The values `pfc tune` may give a constant: lo, lo + step, ..., hi."""
+    lo: int
+    hi: int
+    step: int = 1
+    span: Span | None = _span()
+
+    def values(self) -> range:
+        return range(self.lo, self.hi + 1, self.step) if self.step > 0 else range(0)
+
+
+@dataclass(frozen=True)
 class Const:
     name: str
     value: int
     span: Span | None = _span()
+    tune: Tune | None = None
 
 
 Item = Union[Import, Const, Robot, Sensor, Group, Module, Mode, Arbiter,

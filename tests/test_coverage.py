@@ -265,7 +265,7 @@ def test_a_compare_batch_over_every_world_names_what_it_missed():
     assert len(worlds) >= 7
     for path in worlds:
         world = load_world(str(path))
-        batch.compare(package, world, 1, max_time=6.0, recorder=recorder)
+        batch.compare(loaded, world, 1, max_time=6.0, recorder=recorder)
         for arbiter in batch.ARBITERS:
             trace = io.StringIO()
             run(package, world, seed=0, arbiter=arbiter, max_time=6.0, trace=trace)

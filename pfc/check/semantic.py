@@ -84,7 +84,25 @@ class _Checker:
 
     def constants(self):
         """Every constant named anywhere resolves: a safety net under the checks above, which
-        resolve each number where they judge it (a compass `resolution` slipped through once)."""
+        resolve each number where they judge it (a compass `resolution` slipped through once).
+        A `tune` range holds its constant's value on its grid, so that the spec as written is
+        one of the candidates `pfc tune` tries."""
+        for c in self.spec.consts:
+            t = c.tune
+            if t is None:
+                continue
+            where = f"`{c.name}`'s tune range {t.lo} .. {t.hi}" + (f" step {t.step}" if t.step != 1 else "")
+            if t.step < 1:
+                self.error("E0215", f"{where}: the step must be at least 1", t.span)
+            elif t.lo >= t.hi:
+                self.error("E0215", f"{where} is empty or a single value", t.span,
+                           "write the smaller end first, and leave out `tune` for a constant that must not move")
+            elif (t.hi - t.lo) % t.step:
+                self.error("E0215", f"{where} does not end on its grid: {t.hi} is not {t.lo} plus a multiple of {t.step}",
+                           t.span, f"end it at {t.hi - (t.hi - t.lo) % t.step} or {t.hi - (t.hi - t.lo) % t.step + t.step}")
+            elif c.value not in t.values():
+                self.error("E0215", f"{where} does not hold its value {c.value}", t.span,
+                           "the spec as written must be one of the candidates: widen the range or change the value")
         known = {c.name for c in self.spec.consts}
         reported = {(d.span.line, d.span.column, d.span.path) for d in self.out if d.span}
         stack = [self.spec]

@@ -24,9 +24,12 @@ class Loaded:
     files: list[m.SpecFile] = field(default_factory=list)      # each file's own syntax, as parsed
 
 
-def load(path: str, text: str | None = None) -> Loaded:
+def load(path: str, text: str | None = None, sources: dict[str, str] | None = None) -> Loaded:
     """`text`, when given, is the root file's content in place of what is on disk: an editor's
-    unsaved buffer (pfc lsp). Its imports are read from disk, relative to `path`."""
+    unsaved buffer (pfc lsp). Its imports are read from disk, relative to `path`, except those
+    `sources` holds (path -> text, as `Loaded.sources` gives them): a spec sent to another
+    machine (pfc tune, pfc compare --scheduler) is loaded from `sources` alone."""
+    sources = sources or {}
     loaded = Loaded(None, [])
     files = loaded.files
     # depth first, each file before its imports, in their order; a stack, not recursion, so
@@ -34,7 +37,8 @@ def load(path: str, text: str | None = None) -> Loaded:
     todo: list[tuple[str, tuple[str, ...], m.Span | None]] = [(path, (), None)]
     while todo:
         file, chain, at = todo.pop()
-        spec_file = _load_file(file, loaded, files, chain, at, text if at is None else None)
+        spec_file = _load_file(file, loaded, files, chain, at, text if at is None and text is not None
+                               else sources.get(file))
         if spec_file is not None:
             base, chain = os.path.dirname(file), chain + (os.path.normpath(file),)
             imports = [item for item in spec_file.items if isinstance(item, m.Import)]

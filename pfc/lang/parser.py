@@ -381,7 +381,10 @@ class _Build(Transformer):
         return m.Import(str(c[0])[1:-1], self._span(meta))
 
     def const(self, meta, c):
-        return m.Const(str(c[0]), int(c[1]), self._span(meta))
+        return m.Const(str(c[0]), int(c[1]), self._span(meta), c[2] if len(c) > 2 else None)
+
+    def tune_range(self, meta, c):
+        return m.Tune(int(c[0]), int(c[1]), int(c[2]) if len(c) > 2 else 1, self._span(meta))
 
     # robot frame
     def robot(self, meta, c):

@@ -155,7 +155,9 @@ class _Printer:
         self.add(0, f'import "{it.path}"', _line(it.span))
 
     def p_Const(self, it: m.Const):
-        self.add(0, f"const {it.name} = {it.value}", _line(it.span))
+        tune = it.tune
+        text = f" tune {tune.lo} .. {tune.hi}" + (f" step {tune.step}" if tune.step != 1 else "") if tune else ""
+        self.add(0, f"const {it.name} = {it.value}{text}", _line(it.span))
 
     def p_Robot(self, r: m.Robot):
         at = dict(r.lines).get

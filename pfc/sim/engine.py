@@ -69,8 +69,12 @@ def compiled_controller(spec, sources, cache_dir: str | None = None):
     root = cache_dir or os.path.join(tempfile.gettempdir(), "pfc-sim-packages")
     folder = os.path.join(root, name)
     if not os.path.isdir(folder):
+        import fcntl
         os.makedirs(root, exist_ok=True)
-        write_package(files, folder)
+        with open(os.path.join(root, ".lock"), "a") as lock:   # parallel runs compile the same spec
+            fcntl.flock(lock, fcntl.LOCK_EX)
+            if not os.path.isdir(folder):
+                write_package(files, folder)
     if root not in sys.path:
         sys.path.insert(0, root)
     return importlib.import_module(name)
