@@ -827,8 +827,8 @@ def tune(spec, world_paths, holdout_paths, seeds, trials, output, study_path, se
     loaded, _, ok, _ = _checked(spec, strict=True, exhaustive=False)
     if not ok:
         sys.exit(EXIT_INVALID)
-    worlds = [_load_world(path, None, loaded.spec, strict=True) for path in world_paths]
-    holdouts = [_load_world(path, None, loaded.spec, strict=True) for path in holdout_paths]
+    worlds = [_load_world(path, None, loaded.spec) for path in world_paths]
+    holdouts = [_load_world(path, None, loaded.spec) for path in holdout_paths]
     names = [w.name for w in worlds + holdouts]
     if len(set(names)) < len(names):
         _fail_usage("two worlds share a name: " + ", ".join(sorted({n for n in names if names.count(n) > 1})))

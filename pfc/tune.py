@@ -79,8 +79,8 @@ def vet(loaded: Loaded, text: str):
 def score(runs: list[dict], limit: int) -> float:
     """The objective, larger is better: runs that reached the goal first, then fewer blocked ticks
     and collisions, then fewer ticks in all. Each criterion only breaks the previous one's ties
-    (the weights exceed what the lower criteria can sum to over these runs, `limit` ticks each),
-    and the number is exact in a float for up to 2,000 runs of 10,000 ticks."""
+    (the weights exceed what the lower criteria can sum to over these runs, `limit` ticks each).
+    The number is exact in a float while `exact(n, limit)`."""
     n = len(runs)
     ticks = sum(r["ticks"] for r in runs)
     bad = sum(r["blocked_ticks"] + r["collisions"] for r in runs)
@@ -88,6 +88,12 @@ def score(runs: list[dict], limit: int) -> float:
     tick_weight = n * limit + 1                      # > any tick total
     bad_weight = (2 * n * limit + 1) * tick_weight   # > any blocked + collisions total, weighted
     return float(goals * bad_weight - bad * tick_weight - ticks)
+
+
+def exact(runs: int, limit: int) -> bool:
+    """Whether `score` over `runs` runs of `limit` ticks stays below 2**53 (100 runs of 3,000
+    ticks, a 5-world x 20-seed tune of 600 s at 200 ms, reach 2 * 10**13)."""
+    return (runs + 1) * (2 * runs * limit + 1) * (runs * limit + 1) < 2 ** 53
 
 
 def summary(runs: list[dict]) -> dict:
@@ -121,6 +127,9 @@ class Tuner:
         self.max_time, self.seed, self.arbiter = max_time, seed, arbiter
         self.knobs = knobs(loaded)
         self.limit = int(max_time / (loaded.spec.period_ms / 1000))
+        if not exact(len(self.worlds) * seeds, self.limit):
+            raise TuneError(f"{len(self.worlds)} worlds x {seeds} seeds of up to {self.limit} ticks are more than the "
+                            "objective can rank exactly: fewer seeds, or a shorter --max-time")
         self.distributions = {k.name: optuna.distributions.IntDistribution(k.lo, k.hi, step=k.step)
                               for k in self.knobs}
         optuna.logging.set_verbosity(optuna.logging.WARNING)

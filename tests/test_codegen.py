@@ -16,7 +16,7 @@ from pfc.lang.loader import load
 
 from conftest import EXAMPLES, MINI, ROOT, pfc_command, run_pfc, write
 
-COMPILED = [p for p in EXAMPLES if "common" not in p.parts]
+COMPILED = sorted((ROOT / "specs").glob("*.pf"))    # generated/ holds these; not common/ or tuning/
 
 
 def rendered(path, package=None):

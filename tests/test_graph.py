@@ -67,7 +67,7 @@ def test_each_state_shows_its_vector_and_events(spec):
     # written by hand from specs/quadruped.pf: the entries that always apply flowed together,
     # each conditional one on its own line
     assert node_lines(dot, "0:WallR") == [
-        "WallR", "F 6, FL 2, FR -5, R -5, BL -10, B -10", "BR -10, else 0", "FL 6 when dist[2] <= near",
+        "WallR", "F AHEAD, FL 2, FR -5, R -5, BL -10, B -10", "BR -10, else 0", "FL 6 when dist[2] <= near",
         "each dist <= near: VETO", "each sweep <= danger: VETO"]
     assert node_lines(dot, "0:Urgent") == [
         "Urgent", "B 5, else -5", "B VETO when dist[7] <= near or dist[0] <=", "    danger or dist[6] <= danger"]
@@ -76,7 +76,7 @@ def test_each_state_shows_its_vector_and_events(spec):
     veto, emit = (f'<FONT COLOR="{COLOURS[k]}">' for k in ("veto", "emit"))
     wall = re.search(r'"0:WallR" \[label=<(.*?)>\];', dot).group(1)
     assert f"{veto}FR -5</FONT>" in wall and f"{veto}each sweep &lt;= danger: VETO</FONT>" in wall
-    assert f"{veto}F 6" not in wall and "F 6, " in wall
+    assert f"{veto}F AHEAD" not in wall and "F AHEAD, " in wall       # a constant shown by its name
     assert f"{emit}emit goal with id(ir) after 2 ticks</FONT>" in dot
 
 

@@ -144,6 +144,15 @@ def test_the_objective_is_success_then_blocked_and_collisions_then_time(a, b):
     assert (sa > sb) == (key(a) > key(b)) and (sa == sb) == (key(a) == key(b))
 
 
+def test_the_objective_is_exact_as_far_as_it_says():
+    """At the edge `exact` allows, the lowest criterion still moves the score by exactly one."""
+    n, limit = 100, 3000
+    assert tune.exact(n, limit) and not tune.exact(2000, 10_000)
+    best = [{"reached_goal": True, "ticks": limit - 1, "blocked_ticks": 0, "collisions": 0}] * n
+    one_more_tick = best[:-1] + [dict(best[-1], ticks=limit)]
+    assert tune.score(best, limit) - tune.score(one_more_tick, limit) == 1.0
+
+
 # ---------------------------------------------------------------------- the search
 def test_unsafe_candidates_are_counted_and_never_simulated(files):
     runner = Counting()
