@@ -128,7 +128,7 @@ def tables(draw):
 
 items = st.one_of(
     st.builds(m.Import, st.from_regex(r'[a-z/._]{1,12}', fullmatch=True)),
-    st.builds(m.Const, names, ints), robots(), sensors(), st.builds(m.Group, names, selects(), guards=maybe(tuples(tuples(names, 1, 3), 1, 4))),
+    st.builds(m.Const, names, ints, tune=maybe(st.builds(m.Tune, ints, ints, st.integers(1, 50)))), robots(), sensors(), st.builds(m.Group, names, selects(), guards=maybe(tuples(tuples(names, 1, 3), 1, 4))),
     modules(),
     st.builds(m.Mode, names, st.booleans(), st.booleans(), tuples(names), tuples(transitions())),
     st.builds(m.Arbiter, st.sampled_from(["potential", "subsumption"])),
