@@ -847,13 +847,14 @@ def tune(spec, world_paths, holdout_paths, seeds, trials, output, study_path, se
                      else " (give --study FILE to be able to resume)")
             click.echo(f"pfc: interrupted after {_count(held, 'candidate')} of {trials}{where}", err=True)
             sys.exit(130)
+        first = tuner.candidates()[0]
+        if first.unsafe:
+            click.echo(f"pfc: {spec} as written fails `pfc check --strict`, so no candidate was tried:\n  "
+                       + "\n  ".join(first.unsafe), err=True)
+            sys.exit(EXIT_INVALID)
         outcome = tuning.outcome(tuner, holdouts, trails=plots_dir is not None)
     finally:
         runner.close()
-    if outcome["candidates"][0]["unsafe"]:
-        click.echo(f"pfc: {spec} as written fails `pfc check --strict`:\n  "
-                   + "\n  ".join(outcome["candidates"][0]["unsafe"]), err=True)
-        sys.exit(EXIT_INVALID)
     tuned = tuning.candidate(loaded, outcome["best"]["values"])
     if output:
         _write_output(output, tuned)
@@ -877,9 +878,14 @@ def tune(spec, world_paths, holdout_paths, seeds, trials, output, study_path, se
 
 
 def _tune_search(tuner, trials: int, quiet: bool):
-    """Candidates until `trials` are held, with a progress bar (unless quiet)."""
+    """Candidates until `trials` are held, with a progress bar (unless quiet); none after the
+    spec as written when it is unsafe itself."""
+    def more():
+        found = tuner.finished()
+        return len(found) < trials and not (found and "unsafe" in found[0].user_attrs)
+
     if quiet:
-        while len(tuner.finished()) < trials:
+        while more():
             tuner.step()
         return
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
@@ -890,7 +896,7 @@ def _tune_search(tuner, trials: int, quiet: bool):
         held = len(tuner.finished())
         overall = bar.add_task(_best_so_far(tuner), total=trials, completed=min(held, trials))
         current = bar.add_task("  runs of this candidate", total=runs)
-        while len(tuner.finished()) < trials:
+        while more():
             bar.reset(current, total=runs)
             tuner.step(progress=lambda: bar.advance(current))
             bar.update(overall, completed=len(tuner.finished()), description=_best_so_far(tuner))

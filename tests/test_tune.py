@@ -219,6 +219,17 @@ def test_the_command_writes_the_tuned_spec_its_plots_and_a_report(files, tmp_pat
         assert f"+const AHEAD = {best['AHEAD']} tune 4 .. 8 step 2" in result.output
 
 
+def test_a_spec_that_fails_the_checks_as_written_is_said_at_once(tmp_path):
+    spec = write(tmp_path, SPEC.replace("const VETO = -5 tune -5 .. 5 step 10", "const VETO = 5 tune -5 .. 5 step 10"))
+    result = run_pfc("tune", spec, "--worlds", str(WORLDS / "u_trap.yaml"), "--trials", "50", "--study",
+                     str(tmp_path / "s.db"), "--max-time", "20")
+    assert result.returncode == 1, result.stderr
+    assert result.stderr.startswith(f"pfc: {spec} as written fails `pfc check --strict`, so no candidate was tried:\n  ")
+    import optuna
+    study = optuna.load_study(study_name=tune.STUDY_NAME, storage=f"sqlite:///{tmp_path / 's.db'}")
+    assert len(study.trials) == 1 and "unsafe" in study.trials[0].user_attrs
+
+
 def test_worlds_and_holdouts_take_several_files_each(files):
     result = CliRunner().invoke(main, ["tune", files[0], "--worlds", files[1], files[2], "--holdout",
                                        "--seeds", "1", "--trials", "1", "--max-time", "4", "--json"])
