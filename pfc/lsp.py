@@ -212,7 +212,7 @@ def describe(spec: m.Spec, key: tuple) -> str | None:
     if kind == "value":
         for const in spec.consts:
             if const.name == name:
-                return _block(f"const {name} = {const.value}")
+                return _block(_printed(const))
         group = spec.group(name)
         sensor = spec.resolve(m.Select(name))
         if sensor is None:

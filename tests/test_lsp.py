@@ -168,6 +168,9 @@ def test_hover_on_a_sensor_shows_its_levels_and_on_a_constant_its_value(lsp):
     const = lsp.request("textDocument/hover", {"textDocument": {"uri": URI},
                                                "position": at(TEXT, "each dist <= near: VETO", offset=20)})
     assert "const VETO = -5" in const["contents"]["value"]
+    tunable = lsp.request("textDocument/hover", {"textDocument": {"uri": URI},
+                                                 "position": at(TEXT, "F AHEAD, FL 2", offset=3)})
+    assert "const AHEAD = 6 tune 1 .. 10" in tunable["contents"]["value"]
 
 
 def test_definition_of_a_target_is_the_state_of_its_own_module(lsp):

@@ -155,9 +155,9 @@ class _Printer:
         self.add(0, f'import "{it.path}"', _line(it.span))
 
     def p_Const(self, it: m.Const):
-        tune = it.tune
-        text = f" tune {tune.lo} .. {tune.hi}" + (f" step {tune.step}" if tune.step != 1 else "") if tune else ""
-        self.add(0, f"const {it.name} = {it.value}{text}", _line(it.span))
+        t = it.tune
+        tune = f" tune {t.lo} .. {t.hi}" + (f" step {t.step}" if t.step != 1 else "") if t else ""
+        self.add(0, f"const {it.name} = {it.value}{tune}", _line(it.span))
 
     def p_Robot(self, r: m.Robot):
         at = dict(r.lines).get
