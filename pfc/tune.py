@@ -134,8 +134,12 @@ class Tuner:
                               for k in self.knobs}
         optuna.logging.set_verbosity(optuna.logging.WARNING)
         storage = f"sqlite:///{study_path}" if study_path else None
-        self.study = optuna.create_study(study_name=STUDY_NAME, storage=storage, direction="maximize",
-                                         load_if_exists=True)
+        try:
+            self.study = optuna.create_study(study_name=STUDY_NAME, storage=storage, direction="maximize",
+                                             load_if_exists=True)
+        except Exception as e:        # sqlalchemy's errors: not a database, not writable, ...
+            cause = str(getattr(e, "orig", None) or e).splitlines()[0]
+            raise TuneError(f"{study_path}: cannot keep the study there: {cause}") from None
         self._own(study_path)
 
     def fingerprint(self) -> dict:
@@ -158,15 +162,15 @@ class Tuner:
         from optuna.trial import TrialState
         for t in self.study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
             # left running by a tune that was killed: not a result; it is proposed again
-            self.study._storage.set_trial_user_attr(t._trial_id, "interrupted", True)
-            self.study._storage.set_trial_state_values(t._trial_id, TrialState.FAIL)
+            self.study.tell(t.number, state=TrialState.FAIL)
 
     # ------------------------------------------------------------------ the search
     def finished(self) -> list:
-        """The candidates tried so far, in order (interrupted and discarded trials left out)."""
+        """The candidates tried so far, in order: the scored and the unsafe (a failed trial that is
+        neither was interrupted, or a repeated proposal put aside)."""
         from optuna.trial import TrialState
         return [t for t in self.study.get_trials(deepcopy=False, states=(TrialState.COMPLETE, TrialState.FAIL))
-                if not t.user_attrs.get("interrupted") and not t.user_attrs.get("discarded")]
+                if t.state == TrialState.COMPLETE or "unsafe" in t.user_attrs]
 
     def candidates(self) -> list[Candidate]:
         return [self._candidate(i, t) for i, t in enumerate(self.finished())]

@@ -191,6 +191,30 @@ def test_an_interrupted_tune_resumes_where_it_stopped_and_ends_as_an_uninterrupt
     assert history(resumed) == history(straight)
 
 
+def test_a_candidate_left_running_by_a_killed_tune_is_proposed_again(files, tmp_path):
+    study = str(tmp_path / "k.db")
+    first = tuner(files[0], files[1:2], Counting(), study)
+    while len(first.finished()) < 2:
+        first.step()
+    from optuna.trial import TrialState
+    first.study.ask(first.distributions)           # what a SIGKILLed tune leaves: a RUNNING trial
+    again = tuner(files[0], files[1:2], Counting(), study)
+    assert [t.state for t in again.study.trials][-1] == TrialState.FAIL
+    while len(again.finished()) < 4:
+        again.step()
+    straight = tuner(files[0], files[1:2], Counting(), str(tmp_path / "s.db"))
+    while len(straight.finished()) < 4:
+        straight.step()
+    assert history(again) == history(straight)
+
+
+def test_a_study_file_that_is_not_a_database_is_said_in_one_line(files, tmp_path):
+    result = run_pfc("tune", files[0], "--worlds", files[1], "--study", files[0])
+    assert result.returncode == 2
+    assert result.stderr == f"pfc: error: {files[0]}: cannot keep the study there: file is not a database\n"
+    assert open(files[0], encoding="utf-8").read() == SPEC            # and it is left as it was
+
+
 def test_a_study_of_another_tune_is_refused(files, tmp_path):
     study = str(tmp_path / "s.db")
     tuner(files[0], files[1:2], Counting(), study)
