@@ -1112,9 +1112,13 @@ def emulate(spec, world_path, profile_path, ports_file, seed, max_time, corrupt,
     try:
         metrics = emulator.run(max_time)
     except KeyboardInterrupt:
+        emulator.ended = "interrupted"
         metrics = emulator.metrics()
     finally:
         emulator.close()
+    if metrics["ended"] == "controller gone":
+        click.echo(f"pfc emulate: the controller stopped reading the sensor port; ended after "
+                   f"{metrics['ticks'] * emulator.period:.1f} s", err=True)
     if record:
         _write_output(record, json.dumps({"fault": metrics["fault"], "commands": emulator.commands}))
     click.echo(json.dumps(metrics))

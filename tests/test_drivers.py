@@ -84,6 +84,35 @@ def read_log(path):
     return ticks
 
 
+def test_an_emulator_nobody_reads_still_ends_at_its_time_limit(tmp_path):
+    """A flood fills the sensor line within a second; no controller ever drains it. The
+    emulator waits on the full line, but not past --max-time (it once blocked in a write for
+    ever, and orphaned emulators piled up)."""
+    start = time.monotonic()
+    emu, _, _ = start_emulator(tmp_path, "--fault", "flood", "--fault-at", "0", "--fault-for", "100", max_time=4)
+    out, err = emu.communicate(timeout=40)
+    metrics = json.loads(out.splitlines()[-1])
+    assert emu.returncode == 0, err
+    assert metrics["ended"] == "time" and metrics["commands_received"] == 0
+    assert time.monotonic() - start < 4 + 20        # start-up included; it used to never end
+
+
+def test_an_emulator_whose_controller_has_gone_ends_long_before_its_time_limit(robot, tmp_path):
+    """The controller runs 20 ticks and exits; a flood from 3 s then fills the line that nobody
+    reads any more, and the emulator ends GONE_AFTER later with the reason said."""
+    from pfc.sim.emulate import GONE_AFTER
+    emu, profile, mission = start_emulator(tmp_path, "--fault", "flood", "--fault-at", "3", "--fault-for", "100",
+                                           max_time=120)
+    started = time.monotonic()
+    done = run_controller(robot, profile, mission, tmp_path / "run.jsonl", ticks=20)
+    assert done.returncode == 0, done.stderr
+    out, err = emu.communicate(timeout=90)
+    metrics = json.loads(out.splitlines()[-1])
+    assert metrics["ended"] == "controller gone" and metrics["commands_received"] >= 1
+    assert "pfc emulate: the controller stopped reading the sensor port; ended after" in err
+    assert 3 + GONE_AFTER <= time.monotonic() - started < 60
+
+
 def test_the_compiled_controller_drives_the_emulated_robot(robot, tmp_path):
     record = tmp_path / "record.json"
     emu, profile, mission = start_emulator(tmp_path, "--record", str(record))

@@ -12,6 +12,7 @@ from __future__ import annotations
 import json
 import os
 import random
+import select
 import time
 import tty
 
@@ -30,6 +31,11 @@ FAULTS = {
     "unplug": "nothing: both ports are closed, and opened again when the fault ends (needs a link folder)",
 }
 FLOOD = 100
+GONE_AFTER = 3.0     # s a sensor frame waits on a full line, once a controller has been heard, before it is gone
+
+
+class ControllerGone(Exception):
+    """The controller stopped reading the sensor board: nothing drains the line any more."""
 
 
 def _raw_pty():
@@ -85,6 +91,8 @@ class Emulator:
         self.command = None               # (name, left, right) last received
         self.sent = self.received = self.seq = 0
         self.ticks = 0
+        self.deadline = float("inf")      # monotonic; run() sets it
+        self.ended = None                 # why run() ended: "time", "arrived", "controller gone"
         self.readings = None              # what the sensor board read last, in cm and degrees
         self._command_index = {name: i for i, name in enumerate(self.t.COMMANDS)}
 
@@ -92,6 +100,7 @@ class Emulator:
         self.sensor_master, self._sensor_slave, self.sensor_path = _raw_pty()
         self.motor_master, self._motor_slave, self.motor_path = _raw_pty()
         os.set_blocking(self.motor_master, False)
+        os.set_blocking(self.sensor_master, False)    # a full line waits in _send, never past the deadline
         if self.link_dir:
             for name, target in (("sensors", self.sensor_path), ("motors", self.motor_path)):
                 link = os.path.join(self.link_dir, name)
@@ -163,8 +172,29 @@ class Emulator:
         else:                                               # long: one distance of 400 digits
             data = protocol.encode("S", self.seq, ["9" * 400] + fields[1:])
         self.seq += 1
-        os.write(self.sensor_master, data)
+        self._send(data)
         self.sent += 1
+
+    def _send(self, data: bytes):
+        """Write all of `data`, waiting while the line is full (a slow reader slows the board, as
+        the flood fault needs), but not past the run's deadline, and not for more than
+        GONE_AFTER once a controller has been heard: then it has stopped reading."""
+        view = memoryview(data)
+        stalled = None
+        while view:
+            try:
+                view = view[os.write(self.sensor_master, view):]
+                stalled = None
+                continue
+            except BlockingIOError:
+                pass
+            now = time.monotonic()
+            stalled = stalled or now
+            if now >= self.deadline:
+                return                                      # the run is over: run() ends it
+            if self.received and now - stalled >= GONE_AFTER:
+                raise ControllerGone(f"the controller stopped reading the sensor port {GONE_AFTER:g} s ago")
+            select.select([], [self.sensor_master], [], min(self.deadline - now, 0.1))
 
     def out_of_range(self, fields: list[str]) -> list[str]:
         """The frame's fields with one raw value a sensor could not have measured: a fault code
@@ -223,13 +253,24 @@ class Emulator:
         return (self.sim.x - lm.at[0]) ** 2 + (self.sim.y - lm.at[1]) ** 2 <= lm.short_radius ** 2
 
     def run(self, max_time: float, until_arrival: bool = True) -> dict:
+        """Serve the boards until `max_time` s have passed, the robot arrives, or the controller
+        is gone (metrics' `ended` says which)."""
         start = time.monotonic()
+        self.deadline = start + max_time
         next_at = start
+        self.ended = "time"
         while True:
             now = time.monotonic() - start
-            if now >= max_time or (until_arrival and self.arrived()):
+            if now >= max_time:
                 break
-            self.step(now)
+            if until_arrival and self.arrived():
+                self.ended = "arrived"
+                break
+            try:
+                self.step(now)
+            except ControllerGone:
+                self.ended = "controller gone"
+                break
             next_at += self.period
             time.sleep(max(0.0, next_at - time.monotonic()))
         return self.metrics()
@@ -239,7 +280,7 @@ class Emulator:
         return {"ticks": self.ticks, "frames_sent": self.sent, "commands_received": self.received,
                 "last_command": self.command[0] if self.command else None, "x": round(s.x, 1),
                 "y": round(s.y, 1), "path_length_cm": round(s.path, 1), "collisions": s.collisions, "blocked_ticks": s.blocked_ticks,
-                "arrived": self.arrived(), "reopened": self.reopened,
+                "arrived": self.arrived(), "reopened": self.reopened, "ended": self.ended,
                 "command_frames": self.reader.counters.as_dict(),
                 "fault": None if self.fault is None else {"kind": self.fault, "window": self.fault_window}}
 

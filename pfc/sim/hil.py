@@ -20,6 +20,7 @@ import tempfile
 import time
 
 from ..runtime.tick import distance_levels
+from .emulate import ControllerGone
 from .monitor import LiveSource
 from .view import Frame
 
@@ -56,6 +57,7 @@ class HilSource:
         self.process = subprocess.Popen(command, cwd=os.path.dirname(package), stdin=subprocess.DEVNULL,
                                         stdout=subprocess.DEVNULL, stderr=self.errors)
         self.start = time.monotonic()
+        emulator.deadline = self.start + max_time     # a full sensor line never holds the run past it
         self.next_at = self.start
         self.frame = None
         self.exit_status = None
@@ -89,7 +91,11 @@ class HilSource:
         if now < self.next_at:
             return None
         emu, sim = self.emu, self.emu.sim
-        emu.step(now - self.start)
+        try:
+            emu.step(now - self.start)
+        except ControllerGone:
+            self.end("the package stopped reading its sensors")
+            return None
         self.next_at = max(self.next_at + self.period, now)
         told = self.telemetry.frame
         decision = told.decision if told is not None else None
