@@ -268,6 +268,19 @@ def test_dead_state_and_final_exemption(tmp_path):
     assert diagnose(tmp_path, text.replace("state Halt {", "state Halt final {")) == []
 
 
+@pytest.mark.parametrize("ghost_first", [True, False])
+def test_an_unreachable_dead_end_does_not_hide_a_trap(tmp_path, ghost_first):
+    """Both are sinks of the graph of components, visited in some order: the unreachable one is
+    reported unreachable and passed over, and the trap after or before it is still reported (a
+    `continue` turned `break` survived mutation testing)."""
+    ghost = "    state Ghost {\n        else 0\n    }\n"
+    halt = "    state Halt {\n        else -1\n    }\n"
+    text = with_states(ghost + halt if ghost_first else halt + ghost, "-> Halt when dist[0] <= near")
+    got = sorted((d[1], d[3]) for d in diagnose(tmp_path, text))
+    assert got == sorted([(line_of(text, "state Ghost"), "state `Ghost` of module `Avoid` can never be reached from `Clear`"),
+                          (line_of(text, "state Halt"), "state `Halt` of module `Avoid` has no way back to `Clear`")])
+
+
 def test_one_final_state_exempts_the_whole_trap_it_is_in(tmp_path):
     """Issue 19: `any(final)` turned into `all(final)` survived: every trap tested had one state."""
     text = with_states(EXTRA_STATES, "-> Lost when dist[0] <= near")

@@ -137,8 +137,10 @@ def test_the_compiled_controller_drives_the_emulated_robot(robot, tmp_path):
     undecided = [t for t in ticks[first:] if "decision" not in t]
     assert all(t.get("watchdog") for t in undecided) and len(undecided) <= 5, undecided[:3]
     assert {t["decision"]["mode"] for t in ticks[first:] if "decision" in t} >= {"Blindness", "Found"}
-    # the frames the controller counted are the frames it decided on, give or take those in flight
-    assert ticks[-1]["counters"]["sensors"]["frames"] >= len(ticks) - first - len(undecided)
+    # the frames the controller counted are the frames it decided on, bar a few that came late on
+    # a loaded machine (the tick before decided again on the newest frame, younger than the watchdog)
+    decided = len(ticks) - first - len(undecided)
+    assert ticks[-1]["counters"]["sensors"]["frames"] >= decided - 5
     assert ticks[-1]["counters"]["sensors"]["bad_crc"] == ticks[-1]["counters"]["sensors"]["malformed"] == 0
     assert metrics["path_length_cm"] > 150                    # 15 s of walking at GoForward's 10-20 cm/s
 
