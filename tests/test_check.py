@@ -281,6 +281,19 @@ def test_an_unreachable_dead_end_does_not_hide_a_trap(tmp_path, ghost_first):
                           (line_of(text, "state Halt"), "state `Halt` of module `Avoid` has no way back to `Clear`")])
 
 
+@pytest.mark.parametrize("final_first", [True, False])
+def test_a_final_dead_end_does_not_hide_a_trap(tmp_path, final_first):
+    """A `final` sink is passed over, and a trap beside it still reported, whichever of the two
+    the graph of components gives first (another `continue` turned `break` survived)."""
+    done = "    state Done final {\n        else -1\n    }\n"
+    halt = "    state Halt {\n        else -1\n    }\n"
+    exits = ["-> Done when dist[2] <= near", "-> Halt when dist[0] <= near"]
+    text = with_states(done + halt if final_first else halt + done,
+                       "\n        ".join(exits if final_first else exits[::-1]))
+    got = [(d[1], d[3]) for d in diagnose(tmp_path, text)]
+    assert got == [(line_of(text, "state Halt"), "state `Halt` of module `Avoid` has no way back to `Clear`")]
+
+
 def test_one_final_state_exempts_the_whole_trap_it_is_in(tmp_path):
     """Issue 19: `any(final)` turned into `all(final)` survived: every trap tested had one state."""
     text = with_states(EXTRA_STATES, "-> Lost when dist[0] <= near")
