@@ -728,6 +728,8 @@ def compare(spec, world_path, mission, seeds, jobs, scheduler, max_time, as_json
                 task = bar.add_task(f"{world.name}: 2 arbiters x {seeds} seeds", total=2 * seeds)
                 results = batch.compare(loaded, world, seeds, runner, max_time,
                                         progress=lambda: bar.advance(task), recorder=recorder)
+    except batch.ClusterError as e:
+        _fail_usage(str(e))
     finally:
         runner.close()
     summary = batch.summarise(results)
@@ -823,6 +825,7 @@ def tune(spec, world_paths, holdout_paths, seeds, trials, output, study_path, se
     import json
 
     from . import tune as tuning
+    from .sim import batch
 
     loaded, _, ok, _ = _checked(spec, strict=True, exhaustive=False)
     if not ok:
@@ -841,6 +844,8 @@ def tune(spec, world_paths, holdout_paths, seeds, trials, output, study_path, se
             _fail_usage(str(e))
         try:
             _tune_search(tuner, trials, as_json)
+        except batch.ClusterError as e:
+            _fail_usage(f"{e}; the study keeps what was done" if study_path else str(e))
         except KeyboardInterrupt:
             held = len(tuner.finished())
             where = (f"; `pfc tune` with the same arguments resumes from {study_path}" if study_path
@@ -852,7 +857,10 @@ def tune(spec, world_paths, holdout_paths, seeds, trials, output, study_path, se
             click.echo(f"pfc: {spec} as written fails `pfc check --strict`, so no candidate was tried:\n  "
                        + "\n  ".join(first.unsafe), err=True)
             sys.exit(EXIT_INVALID)
-        outcome = tuning.outcome(tuner, holdouts, trails=plots_dir is not None)
+        try:
+            outcome = tuning.outcome(tuner, holdouts, trails=plots_dir is not None)
+        except batch.ClusterError as e:
+            _fail_usage(str(e))
     finally:
         runner.close()
     tuned = tuning.candidate(loaded, outcome["best"]["values"])

@@ -377,6 +377,21 @@ def test_the_workers_ran_the_tasks(cluster, files):
     assert results == local
 
 
+def test_a_run_that_fails_on_a_worker_is_said_in_one_line(cluster, files, tmp_path):
+    """A task whose spec does not load on the worker (what a version mismatch would look like)
+    fails there, and the parent says so in one line that names the cluster."""
+    loaded = load(files[0])
+    work = batch.tasks_of(loaded, load_world(files[1]), 1, ("potential",), 4.0, trail=False,
+                          root_text="robot {")
+    pool = batch.Cluster(cluster)
+    try:
+        with pytest.raises(batch.ClusterError, match=r"a run failed on the cluster at tcp://127\.0\.0\.1:\d+: "
+                                                     r"TaskError: .*spec\.pf: the spec sent with the task does not load"):
+            pool.map(work)
+    finally:
+        pool.close()
+
+
 def test_an_unreachable_scheduler_is_said_in_one_line(files):
     port = _free_port()
     result = run_pfc("compare", files[0], "--world", files[1], "--seeds", "1", "--scheduler",

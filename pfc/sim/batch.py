@@ -125,11 +125,14 @@ class Cluster:
     def map(self, tasks, progress=None) -> list:
         from distributed import as_completed
 
-        futures = self.client.map(execute, tasks, pure=False)
-        for _ in as_completed(futures, loop=self.client.loop):
-            if progress:
-                progress()
-        return self.client.gather(futures)
+        try:
+            futures = self.client.map(execute, tasks, pure=False)
+            for _ in as_completed(futures, loop=self.client.loop):
+                if progress:
+                    progress()
+            return self.client.gather(futures)
+        except Exception as e:           # a worker lost, the scheduler gone, a task that raised there
+            raise ClusterError(f"a run failed on the cluster at {self.address}: {type(e).__name__}: {e}") from None
 
     def close(self):
         self.client.close()
