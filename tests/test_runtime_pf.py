@@ -3,7 +3,7 @@
 from hypothesis import given
 from hypothesis import strategies as st
 
-from pfc.runtime.pf import combine, combine_all, front_order, select, table_row
+from pfc.runtime.pf import LEFT, LONGER, RIGHT, SHORTER, combine, combine_all, front_order, select, strides_after, table_row
 
 values = st.integers(-10, 10)
 
@@ -40,6 +40,35 @@ def test_same_signs_sum_and_negatives_accumulate(positives, negatives):
 def test_hand_computed_vectors():
     avoid, compass, lm = (6, 3, 0, -10), (10, 5, 0, 0), (0, -5, 10, 0)
     assert combine_all([avoid, compass, lm], 4) == (16, -5, 10, -10)
+
+
+def test_a_mode_with_no_module_on_sums_to_zero_everywhere():
+    """No vectors (a mode that switches every module off): 0 in each direction, so F is chosen."""
+    assert combine_all([], 4) == (0, 0, 0, 0)
+    assert select(combine_all([], 8), front_order((0, 45, 90, 135, 180, 225, 270, 315))) == 0
+
+
+# Stride effects (docs/language.md, `command`), worked by hand: strides 1 .. 10.
+def test_stride_effects_add_set_and_clamp():
+    assert strides_after([5, 5], [(LEFT, "+", 1), (RIGHT, "+", 1)], 1, 10) == [6, 6]
+    assert strides_after([10, 1], [(LEFT, "+", 1), (RIGHT, "+", -1)], 1, 10) == [10, 1]      # clamped
+    assert strides_after([5, 5], [(LEFT, "=", 3), (RIGHT, "=", 12)], 1, 10) == [3, 10]
+    assert strides_after([5, 5], [(RIGHT, "=", 0), (LEFT, "+", -7)], 1, 10) == [1, 1]
+    assert strides_after([1, 10], [(LEFT, "=", 1), (RIGHT, "=", 10)], 1, 10) == [1, 10]      # the ends themselves
+
+
+def test_shorter_and_longer_name_the_side_at_that_moment_and_do_nothing_when_equal():
+    assert strides_after([3, 5], [(SHORTER, "+", 1)], 1, 10) == [4, 5]
+    assert strides_after([5, 3], [(SHORTER, "+", 1)], 1, 10) == [5, 4]
+    assert strides_after([3, 5], [(LONGER, "+", -1)], 1, 10) == [3, 4]
+    assert strides_after([5, 3], [(LONGER, "+", -1)], 1, 10) == [4, 3]
+    assert strides_after([4, 4], [(SHORTER, "+", 1), (LONGER, "=", 9)], 1, 10) == [4, 4]
+    # in order: the left is shorter twice, then the two are equal and a third does nothing
+    assert strides_after([3, 5], [(SHORTER, "+", 1)] * 3, 1, 10) == [5, 5]
+    # one effect moves one side, even past the other
+    assert strides_after([4, 5], [(SHORTER, "+", 3)], 1, 10) == [7, 5]
+    assert strides_after([4, 5], [(LONGER, "=", 12)], 1, 10) == [4, 10]
+    assert strides_after((2, 6), [], 1, 10) == [2, 6]                           # a copy, as a list
 
 
 PAPER = (0, 45, 90, 135, 180, 225, 270, 315)      # F FL L BL B BR R FR
