@@ -69,6 +69,26 @@ def test_shorter_and_longer_name_the_side_at_that_moment_and_do_nothing_when_equ
     assert strides_after([4, 5], [(SHORTER, "+", 3)], 1, 10) == [7, 5]
     assert strides_after([4, 5], [(LONGER, "=", 12)], 1, 10) == [4, 10]
     assert strides_after((2, 6), [], 1, 10) == [2, 6]                           # a copy, as a list
+    # an effect that does nothing (equal strides) does not end the command's other effects
+    assert strides_after([4, 4], [(SHORTER, "+", 1), (LEFT, "+", 1)], 1, 10) == [5, 4]
+    # equal by value, not by identity: strides past the small ints CPython shares
+    big = [int("300"), int("300")]
+    assert strides_after(big, [(SHORTER, "+", 1)], 1, 1000) == [300, 300]
+
+
+def test_front_order_over_the_whole_circle():
+    """Mounting angles may be negative or near 360: the angular distance from the front is what
+    ranks them, ties in declared order."""
+    assert front_order((0, 1, 359)) == (0, 1, 2)
+    assert front_order((150, -150)) == (0, 1) and front_order((-150, 150)) == (0, 1)
+    assert front_order((-90, 90, 0, 180)) == (2, 0, 1, 3)
+
+
+def test_select_compares_values_not_objects():
+    """Two equal sums past the small ints CPython shares: the one nearer the front wins."""
+    a, b = int("400"), int("400")
+    assert a is not b
+    assert select((a, b), (1, 0)) == 1
 
 
 PAPER = (0, 45, 90, 135, 180, 225, 270, 315)      # F FL L BL B BR R FR
@@ -89,3 +109,6 @@ def test_table_1_worked_example():
     assert rows[table_row(4, +2, len(rows))] == "LeftTurn"
     assert rows[table_row(0, -2, len(rows))] == "RightRotate"          # clamped at the top
     assert rows[table_row(8, +1, len(rows))] == "LeftRotate"           # clamped at the bottom
+    # the rows themselves (rows 0 and 1, 7 and 8 hold the same command above)
+    assert [table_row(r, s, 9) for r, s in ((0, -2), (1, -1), (8, 1), (7, 2), (4, 2), (4, -2))] == [0, 0, 8, 8, 6, 2]
+    assert [table_row(r, s, 6) for r, s in ((5, 3), (0, -1), (2, 3))] == [5, 0, 5]     # an even count
