@@ -82,6 +82,7 @@ def test_front_order_over_the_whole_circle():
     assert front_order((0, 1, 359)) == (0, 1, 2)
     assert front_order((150, -150)) == (0, 1) and front_order((-150, 150)) == (0, 1)
     assert front_order((-90, 90, 0, 180)) == (2, 0, 1, 3)
+    assert front_order((-200, 160)) == (0, 1)          # both 160 degrees from the front (-359 .. 359 allowed)
 
 
 def test_select_compares_values_not_objects():
