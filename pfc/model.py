@@ -10,6 +10,7 @@ Numbers the user may write as a named constant are `Num`: an `int` or a
 
 from __future__ import annotations
 
+import operator
 from dataclasses import dataclass, field
 from typing import Union
 
@@ -155,6 +156,8 @@ class Sensor:
 
 
 LANDMARK_LEVELS = ("none", "wide", "short")
+# what each comparison of a level means, for the checks that evaluate guards themselves
+COMPARE = {"==": operator.eq, "!=": operator.ne, "<=": operator.le, ">=": operator.ge, "<": operator.lt, ">": operator.gt}
 
 
 @dataclass(frozen=True)

@@ -214,6 +214,23 @@ def test_a_bad_reading_gets_the_engines_error_and_changes_nothing(key, tmp_path_
         same((a, a.step(good)), (b, b.step(good)), r)      # the refused reading changed nothing
 
 
+@pytest.mark.parametrize("key", KEYS)
+def test_readings_valid_one_by_one_but_summing_past_the_largest_are_read_as_the_engine_reads_them(key, tmp_path_factory):
+    """step.py tests a distance sensor's range by its nearest element and the elements' sum:
+    a sum of 1e9 or more (or NaN) sends it to the test of each element, which must accept these."""
+    spec = _spec(key, tmp_path_factory)
+    pair = _pair(spec)
+    _, good = _bad_readings(pair[0].TABLES)
+    a, b = (cls({"route": [1, 2], "bearings": {"1-2": 90}}) for cls in pair)
+    for name, kind, count, _, _ in pair[0].TABLES.SENSORS:
+        if kind != "distance":
+            continue
+        for far in ([2e8] * count, [999_999_999.9] + [5.0] * (count - 1), [10 ** 9 - 1] * count,
+                    [0.0] * (count - 1) + [999_999_999.0]):
+            r = {**good, name: far}
+            same((a, a.step(r)), (b, b.step(r)), (name, far))
+
+
 class Readings(dict):
     """A dict subclass, read through its own methods as the reference reads it."""
 

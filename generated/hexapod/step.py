@@ -145,14 +145,18 @@ class Controller(ControllerState):
         if (type(r) is not list and type(r) is not tuple) or len(r) != 2:
             classify('skim', r, 2, (25,))   # raises as the reference does
         d0_0, d0_1 = r
-        if not (type(d0_0) is float and type(d0_1) is float):
+        floats = type(d0_0) is float and type(d0_1) is float
+        if not floats:
             # the drivers' and the simulator's readings are floats; a user's may be ints
             if not {type(d0_0), type(d0_1)} <= NUMBERS:
                 classify('skim', r, 2, (25,))   # raises the reference's error
-        if not (0.0 <= d0_0 < 1e9 and 0.0 <= d0_1 < 1e9):
-            classify('skim', r, 2, (25,))   # raises the reference's error
         # the nearest: tests of every element compare it (pairwise: cheaper than min())
         lo0 = d0_0 if d0_0 < d0_1 else d0_1
+        # one test for the common case, floats: their sum is NaN when an element is, and below 1e9
+        # only if each element is, none being below the nearest
+        if not (floats and 0.0 <= lo0 and d0_0 + d0_1 < 1e9):
+            if not (0.0 <= d0_0 < 1e9 and 0.0 <= d0_1 < 1e9):
+                classify('skim', r, 2, (25,))   # raises the reference's error
         # dist, common/paper_frame.pf:24
         try:
             r = readings['dist']

@@ -228,12 +228,11 @@ class Controller(ControllerState):
         if (type(r) is not list and type(r) is not tuple) or len(r) != 8:
             classify('dist', r, 8, (15, 30, 50))   # raises as the reference does
         d0_0, d0_1, d0_2, d0_3, d0_4, d0_5, d0_6, d0_7 = r
-        if not (type(d0_0) is float and type(d0_1) is float and type(d0_2) is float and type(d0_3) is float and type(d0_4) is float and type(d0_5) is float and type(d0_6) is float and type(d0_7) is float):
+        floats = type(d0_0) is float and type(d0_1) is float and type(d0_2) is float and type(d0_3) is float and type(d0_4) is float and type(d0_5) is float and type(d0_6) is float and type(d0_7) is float
+        if not floats:
             # the drivers' and the simulator's readings are floats; a user's may be ints
             if not {type(d0_0), type(d0_1), type(d0_2), type(d0_3), type(d0_4), type(d0_5), type(d0_6), type(d0_7)} <= NUMBERS:
                 classify('dist', r, 8, (15, 30, 50))   # raises the reference's error
-        if not (0.0 <= d0_0 < 1e9 and 0.0 <= d0_1 < 1e9 and 0.0 <= d0_2 < 1e9 and 0.0 <= d0_3 < 1e9 and 0.0 <= d0_4 < 1e9 and 0.0 <= d0_5 < 1e9 and 0.0 <= d0_6 < 1e9 and 0.0 <= d0_7 < 1e9):
-            classify('dist', r, 8, (15, 30, 50))   # raises the reference's error
         # the nearest: tests of every element compare it (pairwise: cheaper than min())
         lo0_0 = d0_0 if d0_0 < d0_1 else d0_1
         lo0_1 = d0_2 if d0_2 < d0_3 else d0_3
@@ -242,6 +241,11 @@ class Controller(ControllerState):
         lo0_4 = lo0_0 if lo0_0 < lo0_1 else lo0_1
         lo0_5 = lo0_2 if lo0_2 < lo0_3 else lo0_3
         lo0 = lo0_4 if lo0_4 < lo0_5 else lo0_5
+        # one test for the common case, floats: their sum is NaN when an element is, and below 1e9
+        # only if each element is, none being below the nearest
+        if not (floats and 0.0 <= lo0 and d0_0 + d0_1 + d0_2 + d0_3 + d0_4 + d0_5 + d0_6 + d0_7 < 1e9):
+            if not (0.0 <= d0_0 < 1e9 and 0.0 <= d0_1 < 1e9 and 0.0 <= d0_2 < 1e9 and 0.0 <= d0_3 < 1e9 and 0.0 <= d0_4 < 1e9 and 0.0 <= d0_5 < 1e9 and 0.0 <= d0_6 < 1e9 and 0.0 <= d0_7 < 1e9):
+                classify('dist', r, 8, (15, 30, 50))   # raises the reference's error
         # heading, quadruped.pf:88
         try:
             r = readings['heading']

@@ -100,17 +100,21 @@ class Controller(ControllerState):
         if (type(r) is not list and type(r) is not tuple) or len(r) != 5:
             classify('dist', r, 5, (14, 25, 50))   # raises as the reference does
         d0_0, d0_1, d0_2, d0_3, d0_4 = r
-        if not (type(d0_0) is float and type(d0_1) is float and type(d0_2) is float and type(d0_3) is float and type(d0_4) is float):
+        floats = type(d0_0) is float and type(d0_1) is float and type(d0_2) is float and type(d0_3) is float and type(d0_4) is float
+        if not floats:
             # the drivers' and the simulator's readings are floats; a user's may be ints
             if not {type(d0_0), type(d0_1), type(d0_2), type(d0_3), type(d0_4)} <= NUMBERS:
                 classify('dist', r, 5, (14, 25, 50))   # raises the reference's error
-        if not (0.0 <= d0_0 < 1e9 and 0.0 <= d0_1 < 1e9 and 0.0 <= d0_2 < 1e9 and 0.0 <= d0_3 < 1e9 and 0.0 <= d0_4 < 1e9):
-            classify('dist', r, 5, (14, 25, 50))   # raises the reference's error
         # the nearest: tests of every element compare it (pairwise: cheaper than min())
         lo0_0 = d0_0 if d0_0 < d0_1 else d0_1
         lo0_1 = d0_2 if d0_2 < d0_3 else d0_3
         lo0_2 = lo0_0 if lo0_0 < lo0_1 else lo0_1
         lo0 = lo0_2 if lo0_2 < d0_4 else d0_4
+        # one test for the common case, floats: their sum is NaN when an element is, and below 1e9
+        # only if each element is, none being below the nearest
+        if not (floats and 0.0 <= lo0 and d0_0 + d0_1 + d0_2 + d0_3 + d0_4 < 1e9):
+            if not (0.0 <= d0_0 < 1e9 and 0.0 <= d0_1 < 1e9 and 0.0 <= d0_2 < 1e9 and 0.0 <= d0_3 < 1e9 and 0.0 <= d0_4 < 1e9):
+                classify('dist', r, 5, (14, 25, 50))   # raises the reference's error
         # back, wheeled.pf:70
         try:
             r = readings['back']
@@ -119,15 +123,19 @@ class Controller(ControllerState):
         if (type(r) is not list and type(r) is not tuple) or len(r) != 3:
             classify('back', r, 3, (14, 20))   # raises as the reference does
         d1_0, d1_1, d1_2 = r
-        if not (type(d1_0) is float and type(d1_1) is float and type(d1_2) is float):
+        floats = type(d1_0) is float and type(d1_1) is float and type(d1_2) is float
+        if not floats:
             # the drivers' and the simulator's readings are floats; a user's may be ints
             if not {type(d1_0), type(d1_1), type(d1_2)} <= NUMBERS:
                 classify('back', r, 3, (14, 20))   # raises the reference's error
-        if not (0.0 <= d1_0 < 1e9 and 0.0 <= d1_1 < 1e9 and 0.0 <= d1_2 < 1e9):
-            classify('back', r, 3, (14, 20))   # raises the reference's error
         # the nearest: tests of every element compare it (pairwise: cheaper than min())
         lo1_0 = d1_0 if d1_0 < d1_1 else d1_1
         lo1 = lo1_0 if lo1_0 < d1_2 else d1_2
+        # one test for the common case, floats: their sum is NaN when an element is, and below 1e9
+        # only if each element is, none being below the nearest
+        if not (floats and 0.0 <= lo1 and d1_0 + d1_1 + d1_2 < 1e9):
+            if not (0.0 <= d1_0 < 1e9 and 0.0 <= d1_1 < 1e9 and 0.0 <= d1_2 < 1e9):
+                classify('back', r, 3, (14, 20))   # raises the reference's error
         # skim, wheeled.pf:83
         try:
             r = readings['skim']
@@ -136,14 +144,18 @@ class Controller(ControllerState):
         if (type(r) is not list and type(r) is not tuple) or len(r) != 2:
             classify('skim', r, 2, (25,))   # raises as the reference does
         d2_0, d2_1 = r
-        if not (type(d2_0) is float and type(d2_1) is float):
+        floats = type(d2_0) is float and type(d2_1) is float
+        if not floats:
             # the drivers' and the simulator's readings are floats; a user's may be ints
             if not {type(d2_0), type(d2_1)} <= NUMBERS:
                 classify('skim', r, 2, (25,))   # raises the reference's error
-        if not (0.0 <= d2_0 < 1e9 and 0.0 <= d2_1 < 1e9):
-            classify('skim', r, 2, (25,))   # raises the reference's error
         # the nearest: tests of every element compare it (pairwise: cheaper than min())
         lo2 = d2_0 if d2_0 < d2_1 else d2_1
+        # one test for the common case, floats: their sum is NaN when an element is, and below 1e9
+        # only if each element is, none being below the nearest
+        if not (floats and 0.0 <= lo2 and d2_0 + d2_1 < 1e9):
+            if not (0.0 <= d2_0 < 1e9 and 0.0 <= d2_1 < 1e9):
+                classify('skim', r, 2, (25,))   # raises the reference's error
         self.tick = tick = self.tick + 1
         strides = self.strides
         if type(strides) is not tuple:

@@ -209,8 +209,6 @@ class Element:
 
 # ---------------------------------------------------------------- what the properties forbid
 
-_CMP = {"==": lambda a, b: a == b, "!=": lambda a, b: a != b, "<=": lambda a, b: a <= b,
-        ">=": lambda a, b: a >= b, "<": lambda a, b: a < b, ">": lambda a, b: a > b}
 _NEGATE = {"==": "!=", "!=": "==", "<=": ">", ">": "<=", ">=": "<", "<": ">="}
 
 
@@ -271,7 +269,7 @@ def elements(spec: m.Spec, low: Lowered) -> dict[str, list[Element]]:
                 continue
             s = low.sensors[names.index(sensor.name)]
             target = list(s["levels"]).index(level)
-            window = _windows(s, {j for j in range(len(s["levels"])) if _CMP[op](j, target)})
+            window = _windows(s, {j for j in range(len(s["levels"])) if m.COMPARE[op](j, target)})
             guards = spec.guards_of(select)
             for e in spec.elements(select):
                 el = out[sensor.name][e]

@@ -147,7 +147,7 @@ class _Verifier:
             for e in range(s["count"]):
                 first = {}
                 for level in range(len(s["levels"])):
-                    agrees = tuple(_CMP[op](level, n) for op, n in sorted(tests.get((k, e), ())))
+                    agrees = tuple(m.COMPARE[op](level, n) for op, n in sorted(tests.get((k, e), ())))
                     first.setdefault(agrees, level)
                 per.append(tuple(sorted(first.values())))
             choices[k] = per
@@ -217,38 +217,61 @@ class _Verifier:
     def module_outcomes(self, k: int, keys):
         """Per state p of module k: {(post state, vector, property keys): witness} over every reading.
 
-        One pass over the readings serves every state: the readings and vectors are the costly part.
+        One pass over the readings serves every state: the readings and vectors are the costly
+        part. Each distinct guard of the module is evaluated once per reading, and each state's
+        transitions that hold, once per combination of its guards' truths.
         """
         t = self.t
         states = self.spec.modules[k].states
         out = [{} for _ in states]
-        orders = [(t.TRANSITIONS[k][p], _compiled_priorities(self.spec, st), st.complete)
-                  for p, st in enumerate(states)]
+        guards = []                     # the distinct guard functions of the module's transitions
+        orders = []
+        for p, st in enumerate(states):
+            transitions = t.TRANSITIONS[k][p]
+            for _, g, _ in transitions:
+                if g not in guards:
+                    guards.append(g)
+            orders.append((tuple(guards.index(g) for _, g, _ in transitions), {}))
         vectors = t.VECTORS[k]
         for lv, ctx, chosen in self.domain(self.uses[k], self.module_choices[k]):
-            key = tuple(f(lv, ctx) if f is not None else None for f in keys)
+            self.stats.readings += len(states)
+            truth = [g(lv, None) for g in guards]
+            key = tuple([f(lv, ctx) if f is not None else None for f in keys])
             cache = {}
-            for p, (transitions, priorities, complete) in enumerate(orders):
-                self.stats.readings += 1
-                true = [j for j, (_, g, _) in enumerate(transitions) if g(lv, None)]
-                posts = []
-                for j in true:
-                    target, _, ticks = transitions[j]
-                    posts.append(target)
-                    if not ticks:      # fires for sure; with `for N ticks` it may not have yet
-                        break
-                else:
-                    posts.append(p)
-                for a, b in itertools.combinations(true, 2):
-                    if priorities[a] == priorities[b]:
-                        self.overlaps.setdefault((k, p, a, b), chosen)
-                if complete and not true:
-                    self.incomplete.setdefault((k, p), chosen)
+            for p, (used, fired) in enumerate(orders):
+                bits = tuple([bool(truth[g]) for g in used])
+                posts = fired.get(bits)
+                if posts is None:
+                    posts = fired[bits] = self.fired(k, p, bits, chosen)
                 for q in posts:
-                    if q not in cache:
-                        cache[q] = vectors[q](lv, ctx)
-                    out[p].setdefault((q, cache[q], key), chosen)
+                    v = cache.get(q)
+                    if v is None:
+                        v = cache[q] = vectors[q](lv, ctx)
+                    out[p].setdefault((q, v, key), chosen)
         return out
+
+    def fired(self, k: int, p: int, bits, chosen) -> list[int]:
+        """The states module k may be in after a tick in state p whose transitions' guards are
+        `bits`; the first reading `chosen` met with these bits witnesses an overlap of equal
+        priorities, or a `complete` state that no transition leaves."""
+        st = self.spec.modules[k].states[p]
+        transitions = self.t.TRANSITIONS[k][p]
+        priorities = _compiled_priorities(self.spec, st)
+        true = [j for j, b in enumerate(bits) if b]
+        posts = []
+        for j in true:
+            target, _, ticks = transitions[j]
+            posts.append(target)
+            if not ticks:      # fires for sure; with `for N ticks` it may not have yet
+                break
+        else:
+            posts.append(p)
+        for a, b in itertools.combinations(true, 2):
+            if priorities[a] == priorities[b]:
+                self.overlaps.setdefault((k, p, a, b), chosen)
+        if st.complete and not true:
+            self.incomplete.setdefault((k, p), chosen)
+        return posts
 
     # ------------------------------------------------------------ 2. reachability
     def truths(self, g_index: int | None, states) -> set[bool]:
@@ -383,8 +406,15 @@ class _Verifier:
                 return frozenset(), (lambda lv, ctx: fixed)
             k, elements, n, op = self.each_test(prop)
             guarded = self.guarded(prop)
-            test = _CMP[op]
-            return frozenset({k}), (lambda lv, ctx: frozenset(d for e in elements if test(lv[k][e], n) for d in guarded[e]))
+            test, sets = m.COMPARE[op], {}
+
+            def forbidden(lv, ctx):      # the directions guarded by an element the test holds for
+                hits = tuple([test(lv[k][e], n) for e in elements])
+                found = sets.get(hits)
+                if found is None:
+                    found = sets[hits] = frozenset(d for e, hit in zip(elements, hits) if hit for d in guarded[e])
+                return found
+            return frozenset({k}), forbidden
         sensors, _ = self.low.guard_reads[self.low.property_guards[self.spec.properties.index(prop)]]
         order = sorted(sensors)
         return frozenset(sensors), (lambda lv, ctx: tuple(lv[s] for s in order))
@@ -513,7 +543,7 @@ class _Verifier:
                 fixed = frozenset(self.low.directions.index(d) for d in prop.directions)
                 return lambda lv, d, post: d in fixed
             k, elements, n, op = self.each_test(prop)
-            test = _CMP[op]
+            test = m.COMPARE[op]
             guarded = self.guarded(prop)
             return lambda lv, d, post: any(d in guarded[e] and test(lv[k][e], n) for e in elements)
         guard = getattr(t, f"_g{self.low.property_guards[i]}")
@@ -814,8 +844,6 @@ class _Verifier:
                 (f"for example: {self.show_levels(chosen)}",), code="E0505"))
 
 
-_CMP = {"==": lambda a, b: a == b, "!=": lambda a, b: a != b, "<=": lambda a, b: a <= b,
-        ">=": lambda a, b: a >= b, "<": lambda a, b: a < b, ">": lambda a, b: a > b}
 
 
 def _merge(*tests) -> dict:

@@ -130,6 +130,9 @@ class Simulation:
         self._mounts = [[direction(a) for a in mounts] for mounts in t.SENSOR_MOUNTS]
         self._origins = [origins or [(0.0, 0.0)] * len(mounts)
                          for origins, mounts in zip(t.SENSOR_ORIGINS, t.SENSOR_MOUNTS)]
+        # per distance sensor, per ray: its origin on the body and the sine and cosine of its mount
+        self._rays = [[(bx, by, ms, mc) for (bx, by), (ms, mc) in zip(origins, mounts)]
+                      for origins, mounts in zip(self._origins, self._mounts)]
         spread = max([math.hypot(*o) for origins in self._origins for o in origins] + [0.0])
         self._spread = spread
         # one look-up of nearby walls per tick serves the rays and the footprint (a step is < 30 cm)
@@ -144,14 +147,21 @@ class Simulation:
         out = {}
         front = direction(self.heading)
         hs, hc = front                            # sin, cos of the heading, once per tick
+        x, y = self.x, self.y
         for k, (name, kind, count, _, _) in enumerate(t.SENSORS):
             if kind == "distance":
                 lo, hi = self._ranges[k]
-                # each ray starts at its sensor and points along heading - mount (angle-difference formulas)
-                rays = [(*body_point(self.x, self.y, front, bx, by), hs * mc - hc * ms, hc * mc + hs * ms)
-                        for (bx, by), (ms, mc) in zip(self._origins[k], self._mounts[k])]
-                out[name] = [self.distance_reading(d, lo, hi)
-                             for d in cast_rays(near, rays, hi + 1, self.x, self.y, self._spread)]
+                # each ray starts at its sensor (`body_point`, written out) and points along
+                # heading - mount (angle-difference formulas)
+                rays = [(x + hs * bx - hc * by, y + hc * bx + hs * by, hs * mc - hc * ms, hc * mc + hs * ms)
+                        for bx, by, ms, mc in self._rays[k]]
+                top, noise, gauss = hi + 1, p.distance_noise, rng.gauss
+                # in range, the noisy reading; beyond it, hi + 1: `distance_reading`'s two common
+                # cases written out, the rest (fold-back) left to it
+                out[name] = [float(top) if d > hi else
+                             round(min(max(d * (1 + gauss(0, noise)), 0.0), top), 1) if d >= lo else
+                             self.distance_reading(d, lo, hi)
+                             for d in cast_rays(near, rays, hi + 1, x, y, self._spread)]
             elif kind == "compass":
                 h = (self.heading + rng.gauss(0, p.compass_noise_deg)) % 360
                 step = t.SENSOR_RESOLUTIONS[k]
