@@ -887,37 +887,37 @@ def tune(spec, world_paths, holdout_paths, seeds, trials, output, study_path, se
 
 def _tune_search(tuner, trials: int, quiet: bool):
     """Candidates until `trials` are held, with a progress bar (unless quiet); none after the
-    spec as written when it is unsafe itself."""
+    spec as written when it is unsafe itself. The study is read once: each step adds one."""
+    found = tuner.candidates()
+
     def more():
-        found = tuner.finished()
-        return len(found) < trials and not (found and "unsafe" in found[0].user_attrs)
+        return len(found) < trials and not (found and found[0].unsafe is not None)
 
     if quiet:
         while more():
-            tuner.step()
+            found.append(tuner.step())
         return
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
 
     runs = len(tuner.worlds) * tuner.seeds
     with Progress("[progress.description]{task.description}", BarColumn(), MofNCompleteColumn(),
                   TimeElapsedColumn(), transient=True) as bar:
-        held = len(tuner.finished())
-        overall = bar.add_task(_best_so_far(tuner), total=trials, completed=min(held, trials))
+        overall = bar.add_task(_best_so_far(found), total=trials, completed=min(len(found), trials))
         current = bar.add_task("  runs of this candidate", total=runs)
         while more():
             bar.reset(current, total=runs)
-            tuner.step(progress=lambda: bar.advance(current))
-            bar.update(overall, completed=len(tuner.finished()), description=_best_so_far(tuner))
+            found.append(tuner.step(progress=lambda: bar.advance(current)))
+            bar.update(overall, completed=len(found), description=_best_so_far(found))
 
 
-def _best_so_far(tuner) -> str:
-    found = tuner.candidates()
-    scored = [c for c in found if c.score is not None]
+def _best_so_far(found) -> str:
+    from . import tune as tuning
+
     unsafe = sum(c.unsafe is not None for c in found)
-    if not scored:
+    best = tuning.best_of(found)
+    if best is None:
         return f"candidates ({unsafe} unsafe)"
-    best = max(scored, key=lambda c: (c.score, -c.number))
-    rate = sum(s["success_rate"] * s["runs"] for s in best.per_world.values()) / sum(s["runs"] for s in best.per_world.values())
+    rate = tuning.pooled(best.per_world)["success_rate"]
     return f"candidates: best so far #{best.number}, {rate:.0%} success ({unsafe} unsafe)"
 
 

@@ -250,12 +250,20 @@ class Tuner:
 
     def best(self) -> Candidate:
         """The best safe candidate (the earliest of equals); the spec as written when none beat it."""
-        scored = [c for c in self.candidates() if c.score is not None]
-        if not scored:
+        found = best_of(self.candidates())
+        if found is None:
             raise TuneError("no candidate passed the checks: not even the spec as written "
                             "(run `pfc check --strict` on it)")
-        top = max(c.score for c in scored)
-        return next(c for c in scored if c.score == top)
+        return found
+
+
+def best_of(found: list[Candidate]) -> Candidate | None:
+    """The best scored of these candidates, the earliest of equals; None when none was scored."""
+    scored = [c for c in found if c.score is not None]
+    if not scored:
+        return None
+    top = max(c.score for c in scored)
+    return next(c for c in scored if c.score == top)
 
 
 def _said(d) -> str:
@@ -304,7 +312,7 @@ def outcome(tuner: Tuner, holdouts, trails: bool = False) -> dict:
     return out
 
 
-def _pooled(per_world: dict) -> dict:
+def pooled(per_world: dict) -> dict:
     """One summary of several worlds' (weighted by their runs)."""
     n = sum(s["runs"] for s in per_world.values())
     if not n:
@@ -341,7 +349,7 @@ def report(out: dict, changes: str, console=None) -> None:
         for name in names:
             row(name, kind, before[key][name], best[key][name])
         if len(names) > 1:
-            row(f"all {len(names)}", kind, _pooled(before[key]), _pooled(best[key]))
+            row(f"all {len(names)}", kind, pooled(before[key]), pooled(best[key]))
     console.print(table)
     unsafe = [c for c in out["candidates"] if c["unsafe"] is not None]
     console.print(f"{len(unsafe)} of {len(out['candidates'])} candidates failed the checks and were never simulated"
@@ -368,12 +376,12 @@ def plots(tuner: Tuner, out: dict, holdouts=()) -> dict[str, bytes]:
     found = out["candidates"]
     fig, ax = plt.subplots(figsize=(8, 4.5), dpi=110)
     xs = [c["number"] for c in found if c["score"] is not None]
-    rates = [_pooled(c["per_world"])["success_rate"] for c in found if c["score"] is not None]
+    rates = [pooled(c["per_world"])["success_rate"] for c in found if c["score"] is not None]
     ax.plot(xs, rates, "o", color="tab:blue", label="candidate (success on the search worlds)")
     best_x, best_y, top = [], [], None
     for x, c in zip(xs, [c for c in found if c["score"] is not None]):
         if top is None or c["score"] > top[0]:
-            top = (c["score"], _pooled(c["per_world"])["success_rate"])
+            top = (c["score"], pooled(c["per_world"])["success_rate"])
         best_x.append(x)
         best_y.append(top[1])
     ax.step(best_x, best_y, where="post", color="tab:green", label="best so far (by the objective)")

@@ -14,7 +14,7 @@ import pytest
 from pfc.codegen import RUNTIME_FILES, render, write_package
 from pfc.lang.loader import load
 
-from conftest import EXAMPLES, MINI, ROOT, pfc_command, run_pfc, write
+from conftest import MINI, ROOT, pfc_command, run_pfc, write
 
 COMPILED = sorted((ROOT / "specs").glob("*.pf"))    # generated/ holds these; not common/ or tuning/
 

@@ -14,8 +14,8 @@ from . import tables as _t
 from .pf import select
 from .tables import (COMMANDS, DIRECTIONS, FRONT_ORDER, GUARDED, MODES, MODES_ON, NEAREST, STOP,
     strongest)
-from .tick import (NOTHING, NUMBERS, UNSEEN, ControllerState, Decision, classify, compass_degrees,
-    held_for, no_reading, receiver, receivers)
+from .tick import (NOTHING, NUMBERS, ControllerState, Decision, classify, compass_degrees, held_for,
+    no_reading, receiver, receivers)
 
 _new = object.__new__
 
@@ -194,13 +194,51 @@ class Controller(ControllerState):
                 b3 = -1
             else:
                 t = self.target
-                l3_0, i3_0 = UNSEEN if r3_0 is None else receiver('ir', r3_0, t)
-                l3_1, i3_1 = UNSEEN if r3_1 is None else receiver('ir', r3_1, t)
-                l3_2, i3_2 = UNSEEN if r3_2 is None else receiver('ir', r3_2, t)
-                l3_3, i3_3 = UNSEEN if r3_3 is None else receiver('ir', r3_3, t)
-                l3_4, i3_4 = UNSEEN if r3_4 is None else receiver('ir', r3_4, t)
-                l3_5, i3_5 = UNSEEN if r3_5 is None else receiver('ir', r3_5, t)
-                l3_6, i3_6 = UNSEEN if r3_6 is None else receiver('ir', r3_6, t)
+                # per receiver: nothing; one well-formed frame, read in place (another landmark's: as if
+                # nothing were seen);
+                # or tick.receiver, to read anything else or refuse it
+                if r3_0 is None:
+                    l3_0 = 0
+                elif type(r3_0) is dict and type(i3_0 := r3_0.get('id')) is int and ((b3_0 := r3_0.get('beam')) == 'wide' or b3_0 == 'short'):
+                    l3_0 = 0 if i3_0 != t and t is not None else 1 if b3_0 == 'wide' else 2
+                else:
+                    l3_0, i3_0 = receiver('ir', r3_0, t)
+                if r3_1 is None:
+                    l3_1 = 0
+                elif type(r3_1) is dict and type(i3_1 := r3_1.get('id')) is int and ((b3_1 := r3_1.get('beam')) == 'wide' or b3_1 == 'short'):
+                    l3_1 = 0 if i3_1 != t and t is not None else 1 if b3_1 == 'wide' else 2
+                else:
+                    l3_1, i3_1 = receiver('ir', r3_1, t)
+                if r3_2 is None:
+                    l3_2 = 0
+                elif type(r3_2) is dict and type(i3_2 := r3_2.get('id')) is int and ((b3_2 := r3_2.get('beam')) == 'wide' or b3_2 == 'short'):
+                    l3_2 = 0 if i3_2 != t and t is not None else 1 if b3_2 == 'wide' else 2
+                else:
+                    l3_2, i3_2 = receiver('ir', r3_2, t)
+                if r3_3 is None:
+                    l3_3 = 0
+                elif type(r3_3) is dict and type(i3_3 := r3_3.get('id')) is int and ((b3_3 := r3_3.get('beam')) == 'wide' or b3_3 == 'short'):
+                    l3_3 = 0 if i3_3 != t and t is not None else 1 if b3_3 == 'wide' else 2
+                else:
+                    l3_3, i3_3 = receiver('ir', r3_3, t)
+                if r3_4 is None:
+                    l3_4 = 0
+                elif type(r3_4) is dict and type(i3_4 := r3_4.get('id')) is int and ((b3_4 := r3_4.get('beam')) == 'wide' or b3_4 == 'short'):
+                    l3_4 = 0 if i3_4 != t and t is not None else 1 if b3_4 == 'wide' else 2
+                else:
+                    l3_4, i3_4 = receiver('ir', r3_4, t)
+                if r3_5 is None:
+                    l3_5 = 0
+                elif type(r3_5) is dict and type(i3_5 := r3_5.get('id')) is int and ((b3_5 := r3_5.get('beam')) == 'wide' or b3_5 == 'short'):
+                    l3_5 = 0 if i3_5 != t and t is not None else 1 if b3_5 == 'wide' else 2
+                else:
+                    l3_5, i3_5 = receiver('ir', r3_5, t)
+                if r3_6 is None:
+                    l3_6 = 0
+                elif type(r3_6) is dict and type(i3_6 := r3_6.get('id')) is int and ((b3_6 := r3_6.get('beam')) == 'wide' or b3_6 == 'short'):
+                    l3_6 = 0 if i3_6 != t and t is not None else 1 if b3_6 == 'wide' else 2
+                else:
+                    l3_6, i3_6 = receiver('ir', r3_6, t)
                 lv3 = (l3_0, l3_1, l3_2, l3_3, l3_4, l3_5, l3_6)
                 # the strongest beam names the landmark, the first of equals in front order
                 if l3_3 == 2:

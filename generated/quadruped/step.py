@@ -14,8 +14,8 @@ from . import tables as _t
 from .pf import select
 from .tables import (COMMANDS, DIRECTIONS, FRONT_ORDER, GUARDED, MODES, MODES_ON, NEAREST, STOP,
     strongest)
-from .tick import (NOTHING, NUMBERS, UNSEEN, ControllerState, Decision, classify, compass_degrees,
-    held_for, no_reading, receiver, receivers)
+from .tick import (NOTHING, NUMBERS, ControllerState, Decision, classify, compass_degrees, held_for,
+    no_reading, receiver, receivers)
 
 _new = object.__new__
 
@@ -269,13 +269,51 @@ class Controller(ControllerState):
                 b2 = -1
             else:
                 t = self.target
-                l2_0, i2_0 = UNSEEN if r2_0 is None else receiver('ir', r2_0, t)
-                l2_1, i2_1 = UNSEEN if r2_1 is None else receiver('ir', r2_1, t)
-                l2_2, i2_2 = UNSEEN if r2_2 is None else receiver('ir', r2_2, t)
-                l2_3, i2_3 = UNSEEN if r2_3 is None else receiver('ir', r2_3, t)
-                l2_4, i2_4 = UNSEEN if r2_4 is None else receiver('ir', r2_4, t)
-                l2_5, i2_5 = UNSEEN if r2_5 is None else receiver('ir', r2_5, t)
-                l2_6, i2_6 = UNSEEN if r2_6 is None else receiver('ir', r2_6, t)
+                # per receiver: nothing; one well-formed frame, read in place (another landmark's: as if
+                # nothing were seen);
+                # or tick.receiver, to read anything else or refuse it
+                if r2_0 is None:
+                    l2_0 = 0
+                elif type(r2_0) is dict and type(i2_0 := r2_0.get('id')) is int and ((b2_0 := r2_0.get('beam')) == 'wide' or b2_0 == 'short'):
+                    l2_0 = 0 if i2_0 != t and t is not None else 1 if b2_0 == 'wide' else 2
+                else:
+                    l2_0, i2_0 = receiver('ir', r2_0, t)
+                if r2_1 is None:
+                    l2_1 = 0
+                elif type(r2_1) is dict and type(i2_1 := r2_1.get('id')) is int and ((b2_1 := r2_1.get('beam')) == 'wide' or b2_1 == 'short'):
+                    l2_1 = 0 if i2_1 != t and t is not None else 1 if b2_1 == 'wide' else 2
+                else:
+                    l2_1, i2_1 = receiver('ir', r2_1, t)
+                if r2_2 is None:
+                    l2_2 = 0
+                elif type(r2_2) is dict and type(i2_2 := r2_2.get('id')) is int and ((b2_2 := r2_2.get('beam')) == 'wide' or b2_2 == 'short'):
+                    l2_2 = 0 if i2_2 != t and t is not None else 1 if b2_2 == 'wide' else 2
+                else:
+                    l2_2, i2_2 = receiver('ir', r2_2, t)
+                if r2_3 is None:
+                    l2_3 = 0
+                elif type(r2_3) is dict and type(i2_3 := r2_3.get('id')) is int and ((b2_3 := r2_3.get('beam')) == 'wide' or b2_3 == 'short'):
+                    l2_3 = 0 if i2_3 != t and t is not None else 1 if b2_3 == 'wide' else 2
+                else:
+                    l2_3, i2_3 = receiver('ir', r2_3, t)
+                if r2_4 is None:
+                    l2_4 = 0
+                elif type(r2_4) is dict and type(i2_4 := r2_4.get('id')) is int and ((b2_4 := r2_4.get('beam')) == 'wide' or b2_4 == 'short'):
+                    l2_4 = 0 if i2_4 != t and t is not None else 1 if b2_4 == 'wide' else 2
+                else:
+                    l2_4, i2_4 = receiver('ir', r2_4, t)
+                if r2_5 is None:
+                    l2_5 = 0
+                elif type(r2_5) is dict and type(i2_5 := r2_5.get('id')) is int and ((b2_5 := r2_5.get('beam')) == 'wide' or b2_5 == 'short'):
+                    l2_5 = 0 if i2_5 != t and t is not None else 1 if b2_5 == 'wide' else 2
+                else:
+                    l2_5, i2_5 = receiver('ir', r2_5, t)
+                if r2_6 is None:
+                    l2_6 = 0
+                elif type(r2_6) is dict and type(i2_6 := r2_6.get('id')) is int and ((b2_6 := r2_6.get('beam')) == 'wide' or b2_6 == 'short'):
+                    l2_6 = 0 if i2_6 != t and t is not None else 1 if b2_6 == 'wide' else 2
+                else:
+                    l2_6, i2_6 = receiver('ir', r2_6, t)
                 lv2 = (l2_0, l2_1, l2_2, l2_3, l2_4, l2_5, l2_6)
                 # the strongest beam names the landmark, the first of equals in front order
                 if l2_3 == 2:

@@ -51,13 +51,13 @@ def check_report(spec: m.Spec, exhaustive: bool = True) -> tuple[list[Diagnostic
         from ..codegen.lower import lower
         from . import body
         from .verify import verify
-        diagnostics, stats = verify(spec)
+        low = lower(spec)
+        diagnostics, stats = verify(spec, low=low)
         found += diagnostics
         report.exhaustive = not any(d.code == "W0502" for d in diagnostics)
         report.exclusive = report.exhaustive and not any(d.code == "W0501" for d in diagnostics)
         report.situations, report.configurations = stats.represented, stats.configurations
         report.per_module, report.properties = stats.per_module, stats.proved
-        low = lower(spec)
         blind = body.check(spec, low)
         found += blind
         report.body = not blind and bool(body.elements(spec, low))

@@ -108,17 +108,20 @@ class _Checker:
         stack = [self.spec]
         while stack:
             x = stack.pop()
-            if isinstance(x, m.ConstRef):
+            kind = type(x)
+            if kind is m.ConstRef:
                 at = x.span
                 if x.name not in known and (at is None or (at.line, at.column, at.path) not in reported):
                     self.error("E0201", f"unknown constant `{x.name}`", at, did_you_mean(x.name, sorted(known)))
                     if at is not None:
                         reported.add((at.line, at.column, at.path))
-            elif isinstance(x, (list, tuple)):
+            elif kind is list or kind is tuple:
                 stack.extend(reversed(x))
-            elif dataclasses.is_dataclass(x) and not isinstance(x, m.Span):
-                stack.extend(getattr(x, f.name) for f in reversed(dataclasses.fields(x))
-                             if f.name not in ("span", "spans", "lines") and not f.name.endswith("_span"))
+            else:
+                names = _WALKED.get(kind)
+                if names is None:
+                    names = _WALKED[kind] = _walked(x)
+                stack.extend(getattr(x, name) for name in names)
 
     # ------------------------------------------------------------ robot
     def robot(self):
@@ -789,3 +792,15 @@ def _ranges(values: list[int]) -> str:
 
 def check(spec: m.Spec) -> list[Diagnostic]:
     return _Checker(spec).run()
+
+
+_WALKED: dict[type, tuple[str, ...]] = {}     # per model class, the fields `constants` walks into
+
+
+def _walked(x) -> tuple[str, ...]:
+    """The fields of a model node that may hold constants, last first (the walk pops them in
+    order); nothing for a value, a span, or anything else not a dataclass."""
+    if not dataclasses.is_dataclass(x) or isinstance(x, m.Span) or isinstance(x, type):
+        return ()
+    return tuple(f.name for f in reversed(dataclasses.fields(x))
+                 if f.name not in ("span", "spans", "lines") and not f.name.endswith("_span"))

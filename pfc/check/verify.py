@@ -98,9 +98,9 @@ class _TooBig(Exception):
 
 
 class _Verifier:
-    def __init__(self, spec: m.Spec):
+    def __init__(self, spec: m.Spec, low=None):
         self.spec = spec
-        self.low = lower(spec)
+        self.low = low or lower(spec)
         self.t = load_tables(self.low)
         self.stats = Stats()
         self.out: list[Diagnostic] = []
@@ -110,6 +110,11 @@ class _Verifier:
         self.overlaps: dict = {}
         self.incomplete: dict = {}
         self.choices = self.level_choices(self.low.level_tests)
+        self.priorities = [[_compiled_priorities(spec, st) for st in mod.states] for mod in spec.modules]
+        # every sensor at its first level, as `assemble` starts from
+        self.first_lv = tuple((0, -1) if s["kind"] == "compass" else (0,) * s["count"] for s in self.low.sensors)
+        self.first_ctx = (None,) * (len(self.low.sensors) + 1)
+        self.compass = max((k for k, s in enumerate(self.low.sensors) if s["kind"] == "compass"), default=None)
         # each module's readings need tell apart only the levels its own code compares (and the
         # properties its outcomes carry); the other elements of its sensors are one class
         carried = self.property_tests()
@@ -185,6 +190,11 @@ class _Verifier:
     def domain(self, sensors, choices=None):
         """Every combination of levels of these sensors, as (lv, ctx, {sensor: levels}); with
         `choices`, only the levels those tell apart (else every comparison anywhere)."""
+        for chosen in self.combinations(sensors, choices):
+            yield self.assemble(chosen)
+
+    def combinations(self, sensors, choices=None):
+        """`domain`'s {sensor: levels}, not assembled."""
         parts = []
         choices = self.choices if choices is None else choices
         for k in sorted(sensors):
@@ -195,22 +205,21 @@ class _Verifier:
                 levels = choices.get(k) or [range(len(s["levels"]))] * s["count"]
                 parts.append([(k, lv) for lv in itertools.product(*levels)])
         for combo in itertools.product(*parts):
-            yield self.assemble(dict(combo))
+            yield dict(combo)
 
     def assemble(self, chosen: dict):
         """lv and ctx as the engine builds them; sensors not chosen read their first level."""
-        t, lv, ctx = self.t, [], [None]
-        for k, s in enumerate(self.low.sensors):
-            value = chosen.get(k)
-            if s["kind"] == "compass":
-                lv.append((0, -1 if value is None else value))   # (heading, the leg's direction)
-                ctx.append(None)
-                ctx[0] = value
-                continue
-            levels = value if value is not None else (0,) * s["count"]
-            lv.append(levels)
-            best = t.strongest(k, levels) if s["kind"] == "landmark" and any(levels) else None
-            ctx.append(None if best is None else (t.GUARDED[k][best][0], 1))
+        t, lv, ctx = self.t, list(self.first_lv), list(self.first_ctx)
+        for k, value in chosen.items():
+            kind = self.low.sensors[k]["kind"]
+            if kind == "compass":
+                lv[k] = (0, -1 if value is None else value)   # (heading, the leg's direction)
+            elif value is not None:
+                lv[k] = value
+                if kind == "landmark" and any(value):
+                    ctx[k + 1] = (t.GUARDED[k][t.strongest(k, value)][0], 1)
+        if self.compass is not None:
+            ctx[0] = chosen.get(self.compass)      # the last compass's leg direction, as the engine has it
         return tuple(lv), ctx, chosen
 
     # ------------------------------------------------------------ 1. per module, per state
@@ -218,8 +227,9 @@ class _Verifier:
         """Per state p of module k: {(post state, vector, property keys): witness} over every reading.
 
         One pass over the readings serves every state: the readings and vectors are the costly
-        part. Each distinct guard of the module is evaluated once per reading, and each state's
-        transitions that hold, once per combination of its guards' truths.
+        part. Each distinct guard of the module is evaluated once per reading, each state's
+        transitions that hold once per combination of the guards' truths, and each vector once
+        per class of readings it can tell apart (`vector_key`).
         """
         t = self.t
         states = self.spec.modules[k].states
@@ -231,24 +241,45 @@ class _Verifier:
             for _, g, _ in transitions:
                 if g not in guards:
                     guards.append(g)
-            orders.append((tuple(guards.index(g) for _, g, _ in transitions), {}))
-        vectors = t.VECTORS[k]
+            orders.append(tuple(guards.index(g) for _, g, _ in transitions))
+        vectors, memos, vector_key = t.VECTORS[k], [{} for _ in states], self.vector_key(k)
+        by_truth = {}                   # every guard's truth -> each state's posts
         for lv, ctx, chosen in self.domain(self.uses[k], self.module_choices[k]):
             self.stats.readings += len(states)
-            truth = [g(lv, None) for g in guards]
+            truth = tuple([g(lv, None) for g in guards])
+            fired = by_truth.get(truth)
+            if fired is None:
+                fired = by_truth[truth] = [self.fired(k, p, tuple([bool(truth[g]) for g in used]), chosen)
+                                           for p, used in enumerate(orders)]
             key = tuple([f(lv, ctx) if f is not None else None for f in keys])
-            cache = {}
-            for p, (used, fired) in enumerate(orders):
-                bits = tuple([bool(truth[g]) for g in used])
-                posts = fired.get(bits)
-                if posts is None:
-                    posts = fired[bits] = self.fired(k, p, bits, chosen)
+            seen = vector_key(lv, ctx)
+            for p, posts in enumerate(fired):
                 for q in posts:
-                    v = cache.get(q)
+                    v = memos[q].get(seen)
                     if v is None:
-                        v = cache[q] = vectors[q](lv, ctx)
+                        v = memos[q][seen] = vectors[q](lv, ctx)
                     out[p].setdefault((q, v, key), chosen)
         return out
+
+    def vector_key(self, k: int):
+        """key(lv, ctx): what module k's vectors can tell apart of a reading. They read a
+        distance level only by comparing it (`lower._Lower.test`, as `vector_tests` records),
+        so its levels count by their comparisons' outcomes; other sensors' levels and the
+        context count whole."""
+        parts = []
+        for j in sorted(self.uses[k]):
+            s = self.low.sensors[j]
+            if s["kind"] != "distance":
+                parts.append((j, None))
+                continue
+            tests = self.low.vector_tests.get(k, {})
+            parts.append((j, tuple(tuple(tuple(m.COMPARE[op](level, n) for op, n in sorted(tests.get((j, e), ())))
+                                         for level in range(len(s["levels"]))) for e in range(s["count"]))))
+
+        def key(lv, ctx):
+            return tuple([lv[j] if outcomes is None else tuple([c[x] for c, x in zip(outcomes, lv[j])])
+                          for j, outcomes in parts]), tuple(ctx)
+        return key
 
     def fired(self, k: int, p: int, bits, chosen) -> list[int]:
         """The states module k may be in after a tick in state p whose transitions' guards are
@@ -256,7 +287,7 @@ class _Verifier:
         priorities, or a `complete` state that no transition leaves."""
         st = self.spec.modules[k].states[p]
         transitions = self.t.TRANSITIONS[k][p]
-        priorities = _compiled_priorities(self.spec, st)
+        priorities = self.priorities[k][p]
         true = [j for j, b in enumerate(bits) if b]
         posts = []
         for j in true:
@@ -407,9 +438,11 @@ class _Verifier:
             k, elements, n, op = self.each_test(prop)
             guarded = self.guarded(prop)
             test, sets = m.COMPARE[op], {}
+            holds = tuple(test(level, n) for level in range(len(self.low.sensors[k]["levels"])))
 
             def forbidden(lv, ctx):      # the directions guarded by an element the test holds for
-                hits = tuple([test(lv[k][e], n) for e in elements])
+                row = lv[k]
+                hits = tuple([holds[row[e]] for e in elements])
                 found = sets.get(hits)
                 if found is None:
                     found = sets[hits] = frozenset(d for e, hit in zip(elements, hits) if hit for d in guarded[e])
@@ -472,9 +505,13 @@ class _Verifier:
                     post[k] = key[0] if key is not None else p
                 chosen = combo[:len(on)]
                 witness = {s: v for _, w, _ in chosen for s, v in w.items()}
-                f = combine_all([key[1] for key, _, _ in chosen], size)
-                best = select(f, t.FRONT_ORDER) if self.arbiter == "potential" else \
-                    self.subsumption_choice(on, chosen, post, witness)
+                vectors = tuple([key[1] for key, _, _ in chosen])
+                if vectors not in self.sums:          # the same vectors meet in many combinations
+                    f = combine_all(vectors, size)
+                    self.sums[vectors] = f, select(f, t.FRONT_ORDER)
+                f, best = self.sums[vectors]
+                if self.arbiter != "potential":
+                    best = self.subsumption_choice(on, chosen, post, witness)
                 if best != d:
                     continue
                 bad = self.breaks(never, d, guard, rule, witness, free, post)
@@ -720,7 +757,7 @@ class _Verifier:
 
     def breaks(self, never, d, guard, rule, witness, free, post):
         """A full reading (adding the free sensors) under which selecting d breaks the property."""
-        for lv, ctx, chosen in self.domain(free):
+        for chosen in self.combinations(free):
             full = {**witness, **chosen}
             lv, ctx, _ = self.assemble(full)
             if never and d in rule(lv, ctx):
@@ -792,7 +829,7 @@ class _Verifier:
                     self.projected[(i, k, p)] = list(merged.items())
         self.report_guards()
         self.options = self.module_options()
-        self.candidate_lists = {}
+        self.candidate_lists, self.sums = {}, {}
         self.charged, self.ticks, self.looked, self.explorers, self.choices_cache, self.chains = 0, 0, 0, {}, {}, {}
         self.controller = type("Checked", (Engine,), {"TABLES": self.t})
         self.factors = self.reading_groups()
@@ -1021,9 +1058,10 @@ class _Runs:
 MAX_READINGS = 2_000_000     # per module, tried: beyond this the exhaustive checks would take minutes
 
 
-def verify(spec: m.Spec, arbiter: str | None = None) -> tuple[list[Diagnostic], Stats]:
-    """Exhaustive guard checks and the spec's properties; see the module docstring."""
-    v = _Verifier(spec)
+def verify(spec: m.Spec, arbiter: str | None = None, low=None) -> tuple[list[Diagnostic], Stats]:
+    """Exhaustive guard checks and the spec's properties; see the module docstring. `low`: the
+    spec lowered already (`lower(spec)`), if the caller has it."""
+    v = _Verifier(spec, low)
     for k, mod in enumerate(spec.modules):
         n = v.domain_size(k)
         if n > MAX_READINGS:

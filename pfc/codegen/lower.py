@@ -64,6 +64,9 @@ class Lowered:
     # the same, for the code of each module alone (its transitions and vectors); None: the
     # rest (modes, arbiter, properties)
     module_tests: dict[int | str | None, dict[tuple[int, int], set]] = field(default_factory=dict)
+    # the same, for the vectors of each module alone: a module's vectors tell apart fewer levels
+    # than its guards, and the checks evaluate each vector once per class
+    vector_tests: dict[int, dict[tuple[int, int], set]] = field(default_factory=dict)
 
 
 def priority_order(spec: m.Spec, transitions) -> list[int]:
@@ -100,6 +103,8 @@ class _Lower:
         self.level_tests: dict[tuple[int, int], set] = {}
         self.module_tests: dict[int | None, dict[tuple[int, int], set]] = {}
         self.current: int | None = None          # the module being lowered, if any
+        self.vector_tests: dict[int, dict[tuple[int, int], set]] = {}
+        self.in_vector = False                   # lowering a state's vector
 
     # ------------------------------------------------------------ guards → Python
     def level_index(self, sensor: m.Sensor, level: str) -> int:
@@ -111,6 +116,8 @@ class _Lower:
         """The one way generated code reads a level: element e of sensor k compared with n."""
         self.level_tests.setdefault((k, e), set()).add((op, n))
         self.module_tests.setdefault(self.current, {}).setdefault((k, e), set()).add((op, n))
+        if self.in_vector:
+            self.vector_tests.setdefault(self.current, {}).setdefault((k, e), set()).add((op, n))
         return f"lv[{k}][{e}] {op} {n}"
 
     def element_tests(self, sel: m.Select, op: str, level: str) -> list[str]:
@@ -278,9 +285,11 @@ class _Lower:
                          for t in (st.transitions[i] for i in priority_order(spec, st.transitions))]
                 emits = tuple((e.event, self.sensor_index[e.payload] if e.payload else None,
                                v(e.after) if e.after is not None else 1) for e in st.emits)
+                self.in_vector = True
+                vector = self.vector(mod, st)
+                self.in_vector = False
                 states.append({"name": st.name, "src": _src(st.span, self.root_dir),
-                               "transitions": tuple(trans), "emits": emits,
-                               **self.vector(mod, st)})
+                               "transitions": tuple(trans), "emits": emits, **vector})
             modules.append({"name": mod.name, "states": states, "src": _src(mod.span, self.root_dir),
                             "initial": next(i for i, x in enumerate(mod.states) if x.initial)})
         self.current = None
@@ -354,7 +363,8 @@ class _Lower:
             class_of_diff=tuple(class_of), decide=tuple(decide), stop_command=commands.index("Stop"),
             mission=mission, body=tuple(float(v(getattr(spec.body, k))) for k in m.BODY_KEYS),
             guards=self.guards, guard_reads=self.guard_reads,
-            property_guards=property_guards, level_tests=self.level_tests, module_tests=self.module_tests)
+            property_guards=property_guards, level_tests=self.level_tests, module_tests=self.module_tests,
+            vector_tests=self.vector_tests)
 
 
 def lower(spec: m.Spec) -> Lowered:

@@ -277,9 +277,21 @@ class _Specialiser:
             with c.block("else:"):
                 if target != "None":
                     c(f"t = {target}")
+                t = "t" if target != "None" else "None"
+                c("# per receiver: nothing; one well-formed frame, read in place (another landmark's: as if")
+                c("# nothing were seen);")
+                c("# or tick.receiver, to read anything else or refuse it")
                 for e, x in enumerate(raw):
-                    c(f"{levels[e]}, i{k}_{e} = UNSEEN if {x} is None else receiver({name!r}, {x}, "
-                      f"{'t' if target != 'None' else 'None'})")
+                    ident, beam = f"i{k}_{e}", f"b{k}_{e}"
+                    with c.block(f"if {x} is None:"):
+                        c(f"{levels[e]} = 0")
+                    with c.block(f"elif type({x}) is dict and type({ident} := {x}.get('id')) is int and "
+                                 f"(({beam} := {x}.get('beam')) == 'wide' or {beam} == 'short'):"):
+                        seen = f"1 if {beam} == 'wide' else 2"
+                        c(f"{levels[e]} = 0 if {ident} != t and t is not None else {seen}" if t == "t"
+                          else f"{levels[e]} = {seen}")
+                    with c.block("else:"):
+                        c(f"{levels[e]}, {ident} = receiver({name!r}, {x}, {t})")
                 c(f"lv{k} = ({', '.join(levels)}{',' if count == 1 else ''})")
                 c("# the strongest beam names the landmark, the first of equals in front order")
                 cases = [(f"{levels[e]} == {lvl}", e) for lvl in (2, 1) for e in s["order"]]
