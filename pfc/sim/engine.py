@@ -189,10 +189,13 @@ class Simulation:
         """Per receiver: None, or every landmark whose coded frame it received this period (one
         dict, or a list of them when it received several); the controller picks the leg's."""
         p, rng = self.profile, self.rng
+        x0, y0, reach = self.x, self.y, self.reach
+        near = [lm for lm in self.world.landmarks
+                if math.hypot(lm.at[0] - x0, lm.at[1] - y0) <= lm.wide_radius + reach]
+        if not near:
+            return [None] * len(mounts)     # out of every receiver's reach: the common case
         seen = [[] for _ in mounts]
-        for lm in self.world.landmarks:
-            if math.hypot(lm.at[0] - self.x, lm.at[1] - self.y) > lm.wide_radius + self.reach:
-                continue                    # out of every receiver's reach: the common case
+        for lm in near:
             for i, a in enumerate(mounts):
                 x, y = body_point(self.x, self.y, front, *origins[i]) if origins else (self.x, self.y)
                 d = math.hypot(lm.at[0] - x, lm.at[1] - y)

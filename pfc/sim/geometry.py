@@ -104,8 +104,10 @@ def inside(px: float, py: float, polygon) -> bool:
 def _inside_any(x: float, y: float, obstacles, boxes) -> bool:
     if not boxes:
         return any(inside(x, y, ob) for ob in obstacles)
-    return any(x0 <= x <= x1 and y0 <= y <= y1 and inside(x, y, ob)
-               for ob, (x0, y0, x1, y1) in zip(obstacles, boxes))
+    for ob, (x0, y0, x1, y1) in zip(obstacles, boxes):      # a loop: no generator to start each tick
+        if x0 <= x <= x1 and y0 <= y <= y1 and inside(x, y, ob):
+            return True
+    return False
 
 
 def boxed_within(segments, x: float, y: float, r: float) -> list:
