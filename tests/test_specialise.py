@@ -57,6 +57,59 @@ RARE = {
                        "        L 3 when dist[2] >= mid\n        R 0 when dist[1] <= near\n"
                        "        F 9 when dist[1] >= far\n")),
 }
+# a compass guard on the leg's bearing, read with no bearing (no mission, a leg without one, the
+# mission done): `bearing(heading) == F` must not hold then
+COMPASS_GUARD = _edit(MINI, ("mode Run initial {\n    on Avoid\n}", """sensor heading: compass deg { resolution 45 }
+
+sensor ir: landmark[1] {
+    at 0
+    guards F
+}
+
+module Lead uses heading {
+    state Off initial {
+        else 0
+        -> On when bearing(heading) == F
+    }
+    state On {
+        F 3, else 0
+        -> Off when bearing(heading) != F
+    }
+}
+
+module Home uses ir {
+    state Away initial {
+        else 0
+        -> Here when ir[0] == short
+    }
+    state Here {
+        else 0
+        emit goal with id(ir)
+        -> Away when ir[0] != short
+    }
+}
+
+mission {
+    landmarks ir
+    compass heading
+    advance on goal
+}
+
+mode Run initial {
+    on Avoid, Lead, Home
+}"""))
+RARE["compass-guard"] = COMPASS_GUARD
+# mode transitions held `for N ticks`, each mode's counters from 0 once it is entered: Slow's
+# way out may hold on the very tick Slow is entered, and must then hold 2 ticks more
+RARE["mode-for-ticks"] = _edit(MINI, ("mode Run initial {\n    on Avoid\n}", """mode Run initial {
+    on Avoid
+    -> Slow when dist[0] <= near for 3 ticks
+}
+
+mode Slow {
+    on Avoid
+    -> Run when dist[1] >= far for 2 ticks
+}"""))
 SMALL = {"mini": MINI, "for-3-ticks": FOR_3_TICKS, "after-3-ticks": AFTER_3_TICKS, "lean": LEAN, **RARE,
          **{f"broken-{i}": broken(a, b) for i, (a, b) in enumerate(BROKEN) if a}}
 
@@ -229,6 +282,23 @@ def test_readings_valid_one_by_one_but_summing_past_the_largest_are_read_as_the_
                     [0.0] * (count - 1) + [999_999_999.0]):
             r = {**good, name: far}
             same((a, a.step(r)), (b, b.step(r)), (name, far))
+
+
+def test_an_arbiter_named_by_a_string_made_at_run_time_is_that_arbiter(tmp_path_factory):
+    """"potential" read from a file or a command line is another str object than the literal."""
+    spec = _spec("specs/quadruped.pf", tmp_path_factory)
+    specialised, engine = _pair(spec)
+    rng = random.Random(11)
+    mission = {"route": [1, 2], "bearings": {"1-2": 90}}
+    for name in ("potential", "subsumption"):
+        made = "".join(list(name))
+        assert made == name and made is not name
+        a, b, c = specialised(mission, name), engine(mission, made), specialised(mission, made)
+        for i in range(300):
+            r = random_reading(specialised.TABLES, rng)
+            d = a.step(r)
+            same((a, d), (b, b.step(r)), (name, i))
+            same((a, d), (c, c.step(r)), (name, i))
 
 
 class Readings(dict):
