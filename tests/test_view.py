@@ -239,7 +239,10 @@ def test_a_robot_log_reads_back_as_ticks_with_the_link(robot_log):
     assert header["pfc_log"] == 1 and header["ports"] == {"sensors": profile["sensors"]["port"],
                                                            "motors": profile["motors"]["port"]}
     assert len(frames) == 130 and [f.tick for f in frames] == list(range(1, 131))
-    assert frames[0].time_s == 0 and all(b.time_s > a.time_s for a, b in zip(frames, frames[1:]))
+    # times never go back, and the ticks are a period apart but for the one tick that follows a
+    # stall at once (the run loop's rule; on a loaded machine two ticks then share a millisecond)
+    assert frames[0].time_s == 0 and all(b.time_s >= a.time_s for a, b in zip(frames, frames[1:]))
+    assert frames[-1].time_s >= 0.5 * (len(frames) - 1) * header["period_s"], frames[-1].time_s
     stepped = [f for f in frames if f.decision is not None]
     assert len(stepped) > 40 and all(f.command == f.decision["behavior"] and f.readings for f in stepped)
     # the silence: once the watchdog stopped the robot, only Stops, each with its reason
