@@ -155,13 +155,7 @@ class Simulation:
                 # heading - mount (angle-difference formulas)
                 rays = [(x + hs * bx - hc * by, y + hc * bx + hs * by, hs * mc - hc * ms, hc * mc + hs * ms)
                         for bx, by, ms, mc in self._rays[k]]
-                top, noise, gauss = hi + 1, p.distance_noise, rng.gauss
-                # in range, the noisy reading; beyond it, hi + 1: `distance_reading`'s two common
-                # cases written out, the rest (fold-back) left to it
-                out[name] = [float(top) if d > hi else
-                             round(min(max(d * (1 + gauss(0, noise)), 0.0), top), 1) if d >= lo else
-                             self.distance_reading(d, lo, hi)
-                             for d in cast_rays(near, rays, hi + 1, x, y, self._spread)]
+                out[name] = self.distance_readings(cast_rays(near, rays, hi + 1, x, y, self._spread), lo, hi)
             elif kind == "compass":
                 h = (self.heading + rng.gauss(0, p.compass_noise_deg)) % 360
                 step = t.SENSOR_RESOLUTIONS[k]
@@ -172,18 +166,28 @@ class Simulation:
 
     def distance_reading(self, d: float, lo: float, hi: float) -> float:
         """What a GP2D02 at true distance d reports, in cm: beyond its range `hi + 1`."""
-        if d > hi:
-            return float(hi + 1)
-        if d < lo:
-            # fold-back: the count above `a` falls in proportion from its value at `lo` to 0 at
-            # contact, and the calibration reads that count as a distance beyond `lo`
-            a, b, c = self.profile.count_curve
-            above = b / (lo + c) * d / lo
-            if above <= 0 or b / above - c > hi:
-                return float(hi + 1)
-            d = b / above - c
-        d *= 1 + self.rng.gauss(0, self.profile.distance_noise)
-        return round(min(max(d, 0.0), hi + 1), 1)
+        return self.distance_readings((d,), lo, hi)[0]
+
+    def distance_readings(self, distances, lo: float, hi: float) -> list[float]:
+        """`distance_reading` of each true distance, in order (one call per sensor, not per ray)."""
+        top, noise, gauss = hi + 1, self.profile.distance_noise, self.rng.gauss
+        out = []
+        for d in distances:
+            if d > hi:
+                out.append(float(top))
+                continue
+            if d < lo:
+                # fold-back: the count above `a` falls in proportion from its value at `lo` to 0 at
+                # contact, and the calibration reads that count as a distance beyond `lo`
+                a, b, c = self.profile.count_curve
+                above = b / (lo + c) * d / lo
+                if above <= 0 or b / above - c > hi:
+                    out.append(float(top))
+                    continue
+                d = b / above - c
+            d *= 1 + gauss(0, noise)
+            out.append(round(min(max(d, 0.0), top), 1))
+        return out
 
     def receivers(self, mounts, origins, front):
         """Per receiver: None, or every landmark whose coded frame it received this period (one
