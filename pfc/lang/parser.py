@@ -357,6 +357,11 @@ class _Build(Transformer):
     def __init__(self, path: str):
         super().__init__()
         self.path = path
+        # lark wraps each rule method anew every time a node looks it up (`v_args`' descriptor,
+        # with functools.update_wrapper): bound once here, a large spec parses a fifth faster
+        for name, value in vars(_Build).items():
+            if hasattr(value, "visit_wrapper"):
+                setattr(self, name, getattr(self, name))
 
     def _span(self, meta) -> m.Span | None:
         if getattr(meta, "empty", True):
