@@ -358,7 +358,7 @@ class _Build(Transformer):
         super().__init__()
         self.path = path
         # lark wraps each rule method anew every time a node looks it up (`v_args`' descriptor,
-        # with functools.update_wrapper): bound once here, a large spec parses a fifth faster
+        # with functools.update_wrapper): bound once here, a large spec parses about 15 % faster
         for name, value in vars(_Build).items():
             if hasattr(value, "visit_wrapper"):
                 setattr(self, name, getattr(self, name))
