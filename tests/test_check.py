@@ -20,6 +20,16 @@ def test_mini_is_valid(tmp_path):
     assert diagnose(tmp_path, MINI) == []
 
 
+def test_check_spec_runs_the_exhaustive_checks_unless_told_not_to(tmp_path):
+    """`pfc lsp` and `pfc test` call check_spec with no options: a broken property must show."""
+    from pfc.check import check_spec
+    from pfc.lang.loader import load
+
+    spec = load(write(tmp_path, MINI + "\nassert never selects F\n")).spec
+    assert [d.code for d in check_spec(spec)] == ["E0504"]
+    assert check_spec(spec, exhaustive=False) == []
+
+
 @pytest.mark.parametrize("path", [p for p in EXAMPLES if "common" not in p.parts], ids=lambda p: p.name)
 def test_example_specs_have_no_errors_or_warnings(path):
     from pfc.check import check_spec

@@ -41,6 +41,41 @@ def test_check_claims_nothing_a_warning_contradicts_and_counts_in_words(tmp_path
     assert r.returncode == 1 and f"{path}: 0 errors, 1 warning" in r.stderr
 
 
+def too_big_to_check(text=MINI, n=14):
+    """MINI with 14 distance elements, each told apart at near and at far: 3**14 joint levels in
+    each of two states, over verify.MAX_READINGS."""
+    angles = " ".join(str(a) for a in (90, 75, 60, 45, 30, 15, 5, 0, -5, -15, -30, -45, -60, -90))
+    guards = " ".join(["L"] * 6 + ["F"] * 3 + ["R"] * 5)
+    for old, new in [("distance[3]", f"distance[{n}]"),
+                     ("    at     90  0 -90\n    guards  L  F   R\n", f"    at {angles}\n    guards {guards}\n"),
+                     ("-> Blocked when dist[1] <= near", "-> Blocked when any dist <= near"),
+                     ("-> Clear when dist[1] >= far", "-> Clear when all dist >= far")]:
+        assert old in text, old
+        text = text.replace(old, new, 1)
+    return text
+
+
+def test_check_of_a_spec_too_big_to_verify_claims_no_guards_and_no_properties(tmp_path):
+    path = write(tmp_path, too_big_to_check())
+    r = run_pfc("check", path)
+    assert r.returncode == 0, r.stderr
+    assert re.search(r"warning\[W0502\]: module `Avoid` meets [\d,]+ combinations", r.stderr), r.stderr
+    assert r.stdout.splitlines() == [f"{path}: ok: 1 module, 2 states, 2 transitions, 1 mode, 1 warning",
+                                     "  sound: every state of 2 machines reachable, none a trap",
+                                     "  guards and properties: not verified (see the warning)"]
+
+
+def test_check_claims_no_body_beside_a_blind_zone_warning():
+    """The paper's spec before it had a body: blind at the front corners (W0503), and the summary
+    says nothing of the body, while it still reports what was proved."""
+    path = "tests/specs/quadruped_before.pf"
+    r = run_pfc("check", path)
+    assert r.returncode == 0, r.stderr
+    assert "warning[W0503]: direction F:" in r.stderr
+    assert re.search(r"^  guards: no two transitions", r.stdout, re.M), r.stdout
+    assert "body" not in r.stdout
+
+
 def test_check_several_files_one_line_each():
     files = [str(p.relative_to(ROOT)) for p in EXAMPLES if "common" not in p.parts]
     r = run_pfc("check", "-q", *files)
