@@ -143,7 +143,7 @@ class Controller(ControllerState):
         except KeyError:
             raise no_reading('skim') from None
         if (type(r) is not list and type(r) is not tuple) or len(r) != 2:
-            classify('skim', r, 2, (25,))   # raises as the reference does
+            classify('skim', r, 2, (25,))   # raises the reference's error
         d0_0, d0_1 = r
         floats = type(d0_0) is float and type(d0_1) is float
         if not floats:
@@ -163,7 +163,7 @@ class Controller(ControllerState):
         except KeyError:
             raise no_reading('dist') from None
         if (type(r) is not list and type(r) is not tuple) or len(r) != 8:
-            classify('dist', r, 8, (13, 15, 30, 50))   # raises as the reference does
+            classify('dist', r, 8, (13, 15, 30, 50))   # raises the reference's error
         d1_0, d1_1, d1_2, d1_3, d1_4, d1_5, d1_6, d1_7 = r
         if not (type(d1_0) is float and type(d1_1) is float and type(d1_2) is float and type(d1_3) is float and type(d1_4) is float and type(d1_5) is float and type(d1_6) is float and type(d1_7) is float):
             # the drivers' and the simulator's readings are floats; a user's may be ints

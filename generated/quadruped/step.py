@@ -226,7 +226,7 @@ class Controller(ControllerState):
         except KeyError:
             raise no_reading('dist') from None
         if (type(r) is not list and type(r) is not tuple) or len(r) != 8:
-            classify('dist', r, 8, (15, 30, 50))   # raises as the reference does
+            classify('dist', r, 8, (15, 30, 50))   # raises the reference's error
         d0_0, d0_1, d0_2, d0_3, d0_4, d0_5, d0_6, d0_7 = r
         floats = type(d0_0) is float and type(d0_1) is float and type(d0_2) is float and type(d0_3) is float and type(d0_4) is float and type(d0_5) is float and type(d0_6) is float and type(d0_7) is float
         if not floats:

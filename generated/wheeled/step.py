@@ -98,7 +98,7 @@ class Controller(ControllerState):
         except KeyError:
             raise no_reading('dist') from None
         if (type(r) is not list and type(r) is not tuple) or len(r) != 5:
-            classify('dist', r, 5, (14, 25, 50))   # raises as the reference does
+            classify('dist', r, 5, (14, 25, 50))   # raises the reference's error
         d0_0, d0_1, d0_2, d0_3, d0_4 = r
         floats = type(d0_0) is float and type(d0_1) is float and type(d0_2) is float and type(d0_3) is float and type(d0_4) is float
         if not floats:
@@ -121,7 +121,7 @@ class Controller(ControllerState):
         except KeyError:
             raise no_reading('back') from None
         if (type(r) is not list and type(r) is not tuple) or len(r) != 3:
-            classify('back', r, 3, (14, 20))   # raises as the reference does
+            classify('back', r, 3, (14, 20))   # raises the reference's error
         d1_0, d1_1, d1_2 = r
         floats = type(d1_0) is float and type(d1_1) is float and type(d1_2) is float
         if not floats:
@@ -142,7 +142,7 @@ class Controller(ControllerState):
         except KeyError:
             raise no_reading('skim') from None
         if (type(r) is not list and type(r) is not tuple) or len(r) != 2:
-            classify('skim', r, 2, (25,))   # raises as the reference does
+            classify('skim', r, 2, (25,))   # raises the reference's error
         d2_0, d2_1 = r
         floats = type(d2_0) is float and type(d2_1) is float
         if not floats:

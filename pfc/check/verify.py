@@ -475,6 +475,7 @@ class _Verifier:
         off = [k for k in range(len(options)) if k not in on and k in read and len(options[k]) > 1]
         covered = set().union(*(self.uses[k] for k in on)) if on else set()
         free = sensors - covered   # read by the property, by no module switched on
+        potential = self.arbiter == "potential"
         tried = 0
         for d in range(size):
             if wanted is not None and d not in wanted:
@@ -508,9 +509,9 @@ class _Verifier:
                 vectors = tuple([key[1] for key, _, _ in chosen])
                 if vectors not in self.sums:          # the same vectors meet in many combinations
                     f = combine_all(vectors, size)
-                    self.sums[vectors] = f, select(f, t.FRONT_ORDER)
+                    self.sums[vectors] = f, select(f, t.FRONT_ORDER) if potential else None
                 f, best = self.sums[vectors]
-                if self.arbiter != "potential":
+                if not potential:
                     best = self.subsumption_choice(on, chosen, post, witness)
                 if best != d:
                     continue

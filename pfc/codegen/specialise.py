@@ -222,8 +222,9 @@ class _Specialiser:
                 c(f"raise no_reading({name!r}) from None")
             if s["kind"] == "distance":
                 names = [f"d{k}_{e}" for e in range(count)]
+                refuse = f"classify({name!r}, r, {count}, {_py(s['thresholds'])})   # raises the reference's error"
                 with c.block(f"if (type(r) is not list and type(r) is not tuple) or len(r) != {count}:"):
-                    c(f"classify({name!r}, r, {count}, {_py(s['thresholds'])})   # raises as the reference does")
+                    c(refuse)
                 c(f"{', '.join(names)}{',' if count == 1 else ''} = r")
                 fast = f"lo{k}" in self.extremes and count > 1    # see below
                 if fast:
@@ -231,22 +232,19 @@ class _Specialiser:
                 with c.block("if not floats:" if fast else f"if not ({' and '.join(f'type({x}) is float' for x in names)}):"):
                     c("# the drivers' and the simulator's readings are floats; a user's may be ints")
                     with c.block(f"if not {{{', '.join(f'type({x})' for x in names)}}} <= NUMBERS:"):
-                        c(f"classify({name!r}, r, {count}, {_py(s['thresholds'])})   # raises the reference's error")
+                        c(refuse)
                 for var, op, what in ((f"lo{k}", "<", "the nearest"), (f"hi{k}", ">", "the farthest")):
                     if var in self.extremes:
                         c(f"# {what}: tests of every element compare it (pairwise: cheaper than {'min' if op == '<' else 'max'}())")
                         _tournament(c, var, names, op)
                 # a chained comparison is false for NaN too; 1e9 is LARGEST
-                exact = f"if not ({' and '.join(f'0.0 <= {x} < 1e9' for x in names)}):"
                 if fast:
                     c("# one test for the common case, floats: their sum is NaN when an element is, and below 1e9")
                     c("# only if each element is, none being below the nearest")
-                    with c.block(f"if not (floats and 0.0 <= lo{k} and {' + '.join(names)} < 1e9):"):
-                        with c.block(exact):
-                            c(f"classify({name!r}, r, {count}, {_py(s['thresholds'])})   # raises the reference's error")
-                else:
-                    with c.block(exact):
-                        c(f"classify({name!r}, r, {count}, {_py(s['thresholds'])})   # raises the reference's error")
+                with (c.block(f"if not (floats and 0.0 <= lo{k} and {' + '.join(names)} < 1e9):") if fast
+                      else contextlib.nullcontext()):
+                    with c.block(f"if not ({' and '.join(f'0.0 <= {x} < 1e9' for x in names)}):"):
+                        c(refuse)
             elif s["kind"] == "landmark":
                 self.landmark(k, s)
             else:

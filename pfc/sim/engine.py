@@ -151,9 +151,9 @@ class Simulation:
         for k, (name, kind, count, _, _) in enumerate(t.SENSORS):
             if kind == "distance":
                 lo, hi = self._ranges[k]
-                # each ray starts at its sensor (`body_point`, written out) and points along
-                # heading - mount (angle-difference formulas)
-                rays = [(x + hs * bx - hc * by, y + hc * bx + hs * by, hs * mc - hc * ms, hc * mc + hs * ms)
+                # each ray starts at its sensor and points along heading - mount (angle-difference
+                # formulas)
+                rays = [(*body_point(x, y, front, bx, by), hs * mc - hc * ms, hc * mc + hs * ms)
                         for bx, by, ms, mc in self._rays[k]]
                 out[name] = self.distance_readings(cast_rays(near, rays, hi + 1, x, y, self._spread), lo, hi)
             elif kind == "compass":
