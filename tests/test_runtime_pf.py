@@ -3,7 +3,8 @@
 from hypothesis import given
 from hypothesis import strategies as st
 
-from pfc.runtime.pf import LEFT, LONGER, RIGHT, SHORTER, combine, combine_all, front_order, select, strides_after, table_row
+from pfc.runtime.pf import (LEFT, LONGER, RIGHT, SHORTER, combine, combine_all, combine_table, front_order, select,
+                            strides_after, table_row)
 
 values = st.integers(-10, 10)
 
@@ -35,6 +36,21 @@ def test_same_signs_sum_and_negatives_accumulate(positives, negatives):
     assert combine_all([[p] for p in positives], 1) == (sum(positives),)
     assert combine_all([[n] for n in negatives], 1) == (sum(negatives),)
     assert combine_all([[n] for n in negatives] + [[p] for p in positives], 1) == (sum(negatives),)
+
+
+@given(st.integers(-40, 0), st.integers(0, 40), st.integers(-10, 0), st.integers(0, 10), st.data())
+def test_the_sum_table_indexed_by_the_potentials_themselves_is_eq_1(x_lo, x_hi, y_lo, y_hi, data):
+    """step.py's PLUS[x][y], negative x and y included, is x ⊕ y by eq. 1 (the paper's, not combine)."""
+    table = combine_table(x_lo, x_hi, y_lo, y_hi)
+    assert len(table) == x_hi - x_lo + 1 and {len(row) for row in table} == {y_hi - y_lo + 1}
+    x, y = data.draw(st.integers(x_lo, x_hi)), data.draw(st.integers(y_lo, y_hi))
+    assert table[x][y] == reference(x, y)
+
+
+def test_the_sum_table_of_the_paper_s_range_by_hand():
+    table = combine_table(-20, 20, -10, 10)
+    assert (table[20][10], table[-20][-10], table[-20][10], table[15][-1], table[0][-10], table[-3][0]) == \
+        (30, -30, -20, -1, -10, -3)
 
 
 def test_hand_computed_vectors():

@@ -241,7 +241,7 @@ def _bad_readings(tables):
             out += [edit(v) for v in (math.nan, math.inf, None, "90", True, 10 ** 400, 1e9, [90])]
         else:
             quiet = [None] * count
-            for bad in (0, {}, {"beam": "wide"}, {"beam": "wide", "id": True}, {"beam": "far", "id": 1},
+            for bad in (0, {}, {"beam": "wide"}, {"id": 1}, {"beam": "wide", "id": True}, {"beam": "far", "id": 1},
                         {"beam": "short", "id": 1.0}, [{"beam": "wide", "id": 1}, 7], "S1"):
                 out.append(edit([bad] + quiet[1:]))
                 # after well-formed frames, of the leg's landmark and of another

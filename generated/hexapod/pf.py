@@ -28,6 +28,15 @@ def combine_all(vectors, size: int) -> tuple[int, ...]:
     return out
 
 
+def combine_table(x_lo: int, x_hi: int, y_lo: int, y_hi: int) -> list[list[int]]:
+    """`combine(x, y)` as T[x][y], for x_lo <= 0 <= x_hi and y_lo <= 0 <= y_hi: a negative x or
+    y is at the end of its row or column, where Python's negative indices find it, so step.py
+    indexes the table with the potentials themselves. Lists: indexed faster than tuples."""
+    rows, cols = x_hi - x_lo + 1, y_hi - y_lo + 1
+    return [[combine(x if x <= x_hi else x - rows, y if y <= y_hi else y - cols) for y in range(cols)]
+            for x in range(rows)]
+
+
 def front_order(angles) -> tuple[int, ...]:
     """Direction indices nearest the front first (angular distance from 0, then declared order)."""
     return tuple(sorted(range(len(angles)), key=lambda i: (min(angles[i] % 360, 360 - angles[i] % 360), i)))

@@ -7,11 +7,11 @@ Written by pfc.codegen.specialise from the same lowered spec as tables.py; runti
 Locals: d<sensor>_<element> a distance in cm, l<sensor>_<element> a receiver's level (0 none,
 1 wide, 2 short), b<sensor> the direction a landmark sensor names (-1: none), p<sensor> its
 (direction, landmark ID), c<sensor> the compass's leg direction (-1: none), S<module> a
-module's state, v<module> its vector, F the combined potentials, m the mode.
+module's state, v<module> its vector, F the combined potentials (F<direction> each), m the mode.
 """
 
 from . import tables as _t
-from .pf import select
+from .pf import combine_table, select
 from .tables import (COMMANDS, DIRECTIONS, FRONT_ORDER, GUARDED, MODES, MODES_ON, NEAREST, STOP,
     strongest)
 from .tick import (NOTHING, NUMBERS, ControllerState, Decision, classify, compass_degrees, held_for,
@@ -25,6 +25,8 @@ def _plain(readings):
     return {name: readings[name] for name, *_ in _t.SENSORS if name in readings}
 
 
+# x ⊕ y as PLUS[x][y] (pf.combine, eq. 1), for x in -20 .. 20 and y in -10 .. 10
+PLUS = combine_table(-20, 20, -10, 10)
 MODE_TRANSITION_COUNT = (2, 3, 0)
 V0_0 = (6, 3, 1, -10, -10, -10, 1, 3)   # Avoid.Cruise
 V0_1 = (-5, -5, -5, -5, 5, -5, -5, -5)   # Avoid.BackLeft
@@ -125,8 +127,9 @@ class Controller(ControllerState):
     def __init__(self, mission=None, arbiter=None):
         super().__init__(mission, arbiter)
         r = self.route
-        # the bearing of each leg, looked up once
+        # the bearing and the landmark of each leg, looked up once
         self._bearings = tuple(self.bearings.get(f"{r[i]}-{r[i + 1]}") for i in range(len(r) - 1)) or (None,)
+        self._targets = tuple(self.leg_target(i) for i in range(max(len(r) - 1, 1)))
         self._potential = self.arbiter == "potential"
         self.states = (0, 0, 0, 0)
         self.strides = (3, 3)
@@ -178,7 +181,7 @@ class Controller(ControllerState):
             raise no_reading('heading') from None
         if type(r) not in NUMBERS or not -1e9 < r < 1e9:   # the largest reading, exactly
             compass_degrees('heading', r)   # raises the reference's error
-        h2 = round(r) % 360
+        h2 = (r if type(r) is int else round(r)) % 360   # a compass with a resolution reads ints
         # ir, common/paper_frame.pf:38
         try:
             r = readings['ir']
@@ -193,87 +196,91 @@ class Controller(ControllerState):
                 p3 = None
                 b3 = -1
             else:
-                t = self.target
+                t = None if self.complete else self._targets[self.leg]
                 # per receiver: nothing; one well-formed frame, read in place (another landmark's: as if
-                # nothing were seen);
-                # or tick.receiver, to read anything else or refuse it
-                if r3_0 is None:
-                    l3_0 = 0
-                elif type(r3_0) is dict and type(i3_0 := r3_0.get('id')) is int and ((b3_0 := r3_0.get('beam')) == 'wide' or b3_0 == 'short'):
-                    l3_0 = 0 if i3_0 != t and t is not None else 1 if b3_0 == 'wide' else 2
-                else:
-                    l3_0, i3_0 = receiver('ir', r3_0, t)
-                if r3_1 is None:
-                    l3_1 = 0
-                elif type(r3_1) is dict and type(i3_1 := r3_1.get('id')) is int and ((b3_1 := r3_1.get('beam')) == 'wide' or b3_1 == 'short'):
-                    l3_1 = 0 if i3_1 != t and t is not None else 1 if b3_1 == 'wide' else 2
-                else:
-                    l3_1, i3_1 = receiver('ir', r3_1, t)
-                if r3_2 is None:
-                    l3_2 = 0
-                elif type(r3_2) is dict and type(i3_2 := r3_2.get('id')) is int and ((b3_2 := r3_2.get('beam')) == 'wide' or b3_2 == 'short'):
-                    l3_2 = 0 if i3_2 != t and t is not None else 1 if b3_2 == 'wide' else 2
-                else:
-                    l3_2, i3_2 = receiver('ir', r3_2, t)
-                if r3_3 is None:
-                    l3_3 = 0
-                elif type(r3_3) is dict and type(i3_3 := r3_3.get('id')) is int and ((b3_3 := r3_3.get('beam')) == 'wide' or b3_3 == 'short'):
-                    l3_3 = 0 if i3_3 != t and t is not None else 1 if b3_3 == 'wide' else 2
-                else:
-                    l3_3, i3_3 = receiver('ir', r3_3, t)
-                if r3_4 is None:
-                    l3_4 = 0
-                elif type(r3_4) is dict and type(i3_4 := r3_4.get('id')) is int and ((b3_4 := r3_4.get('beam')) == 'wide' or b3_4 == 'short'):
-                    l3_4 = 0 if i3_4 != t and t is not None else 1 if b3_4 == 'wide' else 2
-                else:
-                    l3_4, i3_4 = receiver('ir', r3_4, t)
-                if r3_5 is None:
-                    l3_5 = 0
-                elif type(r3_5) is dict and type(i3_5 := r3_5.get('id')) is int and ((b3_5 := r3_5.get('beam')) == 'wide' or b3_5 == 'short'):
-                    l3_5 = 0 if i3_5 != t and t is not None else 1 if b3_5 == 'wide' else 2
-                else:
-                    l3_5, i3_5 = receiver('ir', r3_5, t)
-                if r3_6 is None:
-                    l3_6 = 0
-                elif type(r3_6) is dict and type(i3_6 := r3_6.get('id')) is int and ((b3_6 := r3_6.get('beam')) == 'wide' or b3_6 == 'short'):
-                    l3_6 = 0 if i3_6 != t and t is not None else 1 if b3_6 == 'wide' else 2
-                else:
-                    l3_6, i3_6 = receiver('ir', r3_6, t)
-                lv3 = (l3_0, l3_1, l3_2, l3_3, l3_4, l3_5, l3_6)
-                # the strongest beam names the landmark, the first of equals in front order
-                if l3_3 == 2:
-                    p3 = (0, i3_3)   # ir[3], F
-                elif l3_2 == 2:
-                    p3 = (0, i3_2)   # ir[2], F
-                elif l3_4 == 2:
-                    p3 = (0, i3_4)   # ir[4], F
-                elif l3_1 == 2:
-                    p3 = (7, i3_1)   # ir[1], FR
-                elif l3_5 == 2:
-                    p3 = (1, i3_5)   # ir[5], FL
-                elif l3_0 == 2:
-                    p3 = (6, i3_0)   # ir[0], R
-                elif l3_6 == 2:
-                    p3 = (2, i3_6)   # ir[6], L
-                elif l3_3 == 1:
-                    p3 = (0, i3_3)   # ir[3], F
-                elif l3_2 == 1:
-                    p3 = (0, i3_2)   # ir[2], F
-                elif l3_4 == 1:
-                    p3 = (0, i3_4)   # ir[4], F
-                elif l3_1 == 1:
-                    p3 = (7, i3_1)   # ir[1], FR
-                elif l3_5 == 1:
-                    p3 = (1, i3_5)   # ir[5], FL
-                elif l3_0 == 1:
-                    p3 = (6, i3_0)   # ir[0], R
-                elif l3_6 == 1:
-                    p3 = (2, i3_6)   # ir[6], L
-                else:
-                    p3 = None
-                b3 = -1 if p3 is None else p3[0]
+                # nothing were seen); or tick.receiver, to read anything else or refuse it. A plain dict
+                # without `id` or `beam` raises KeyError: tick.receivers below reads or refuses it all
+                try:
+                    if r3_0 is None:
+                        l3_0 = 0
+                    elif type(r3_0) is dict and type(i3_0 := r3_0['id']) is int and ((b3_0 := r3_0['beam']) == 'wide' or b3_0 == 'short'):
+                        l3_0 = 0 if i3_0 != t and t is not None else 1 if b3_0 == 'wide' else 2
+                    else:
+                        l3_0, i3_0 = receiver('ir', r3_0, t)
+                    if r3_1 is None:
+                        l3_1 = 0
+                    elif type(r3_1) is dict and type(i3_1 := r3_1['id']) is int and ((b3_1 := r3_1['beam']) == 'wide' or b3_1 == 'short'):
+                        l3_1 = 0 if i3_1 != t and t is not None else 1 if b3_1 == 'wide' else 2
+                    else:
+                        l3_1, i3_1 = receiver('ir', r3_1, t)
+                    if r3_2 is None:
+                        l3_2 = 0
+                    elif type(r3_2) is dict and type(i3_2 := r3_2['id']) is int and ((b3_2 := r3_2['beam']) == 'wide' or b3_2 == 'short'):
+                        l3_2 = 0 if i3_2 != t and t is not None else 1 if b3_2 == 'wide' else 2
+                    else:
+                        l3_2, i3_2 = receiver('ir', r3_2, t)
+                    if r3_3 is None:
+                        l3_3 = 0
+                    elif type(r3_3) is dict and type(i3_3 := r3_3['id']) is int and ((b3_3 := r3_3['beam']) == 'wide' or b3_3 == 'short'):
+                        l3_3 = 0 if i3_3 != t and t is not None else 1 if b3_3 == 'wide' else 2
+                    else:
+                        l3_3, i3_3 = receiver('ir', r3_3, t)
+                    if r3_4 is None:
+                        l3_4 = 0
+                    elif type(r3_4) is dict and type(i3_4 := r3_4['id']) is int and ((b3_4 := r3_4['beam']) == 'wide' or b3_4 == 'short'):
+                        l3_4 = 0 if i3_4 != t and t is not None else 1 if b3_4 == 'wide' else 2
+                    else:
+                        l3_4, i3_4 = receiver('ir', r3_4, t)
+                    if r3_5 is None:
+                        l3_5 = 0
+                    elif type(r3_5) is dict and type(i3_5 := r3_5['id']) is int and ((b3_5 := r3_5['beam']) == 'wide' or b3_5 == 'short'):
+                        l3_5 = 0 if i3_5 != t and t is not None else 1 if b3_5 == 'wide' else 2
+                    else:
+                        l3_5, i3_5 = receiver('ir', r3_5, t)
+                    if r3_6 is None:
+                        l3_6 = 0
+                    elif type(r3_6) is dict and type(i3_6 := r3_6['id']) is int and ((b3_6 := r3_6['beam']) == 'wide' or b3_6 == 'short'):
+                        l3_6 = 0 if i3_6 != t and t is not None else 1 if b3_6 == 'wide' else 2
+                    else:
+                        l3_6, i3_6 = receiver('ir', r3_6, t)
+                    lv3 = (l3_0, l3_1, l3_2, l3_3, l3_4, l3_5, l3_6)
+                except KeyError:
+                    pass   # lv3 is still None
+                if lv3 is not None:
+                    # the strongest beam names the landmark, the first of equals in front order
+                    if l3_3 == 2:
+                        p3 = (0, i3_3)   # ir[3], F
+                    elif l3_2 == 2:
+                        p3 = (0, i3_2)   # ir[2], F
+                    elif l3_4 == 2:
+                        p3 = (0, i3_4)   # ir[4], F
+                    elif l3_1 == 2:
+                        p3 = (7, i3_1)   # ir[1], FR
+                    elif l3_5 == 2:
+                        p3 = (1, i3_5)   # ir[5], FL
+                    elif l3_0 == 2:
+                        p3 = (6, i3_0)   # ir[0], R
+                    elif l3_6 == 2:
+                        p3 = (2, i3_6)   # ir[6], L
+                    elif l3_3 == 1:
+                        p3 = (0, i3_3)   # ir[3], F
+                    elif l3_2 == 1:
+                        p3 = (0, i3_2)   # ir[2], F
+                    elif l3_4 == 1:
+                        p3 = (0, i3_4)   # ir[4], F
+                    elif l3_1 == 1:
+                        p3 = (7, i3_1)   # ir[1], FR
+                    elif l3_5 == 1:
+                        p3 = (1, i3_5)   # ir[5], FL
+                    elif l3_0 == 1:
+                        p3 = (6, i3_0)   # ir[0], R
+                    elif l3_6 == 1:
+                        p3 = (2, i3_6)   # ir[6], L
+                    else:
+                        p3 = None
+                    b3 = -1 if p3 is None else p3[0]
         if lv3 is None:
-            lv3, ids = receivers('ir', r, 7, self.target)
+            lv3, ids = receivers('ir', r, 7, None if self.complete else self._targets[self.leg])
             l3_0, l3_1, l3_2, l3_3, l3_4, l3_5, l3_6 = lv3
             best = strongest(3, lv3) if any(lv3) else None
             p3 = None if best is None else (GUARDED[3][best][0], ids[best])   # (direction, landmark)
@@ -1009,36 +1016,36 @@ class Controller(ControllerState):
                     # F(i) = Avoid ⊕ Compass, eq. 1: same signs add, a negative vetoes
                     f0, f1, f2, f3, f4, f5, f6, f7 = v0
                     u0, u1, u2, u3, u4, u5, u6, u7 = v2
-                    f0 = f0 + u0 if f0 * u0 >= 0 else (f0 if f0 < u0 else u0)
-                    f1 = f1 + u1 if f1 * u1 >= 0 else (f1 if f1 < u1 else u1)
-                    f2 = f2 + u2 if f2 * u2 >= 0 else (f2 if f2 < u2 else u2)
-                    f3 = f3 + u3 if f3 * u3 >= 0 else (f3 if f3 < u3 else u3)
-                    f4 = f4 + u4 if f4 * u4 >= 0 else (f4 if f4 < u4 else u4)
-                    f5 = f5 + u5 if f5 * u5 >= 0 else (f5 if f5 < u5 else u5)
-                    f6 = f6 + u6 if f6 * u6 >= 0 else (f6 if f6 < u6 else u6)
-                    f7 = f7 + u7 if f7 * u7 >= 0 else (f7 if f7 < u7 else u7)
+                    f0 = PLUS[f0][u0]
+                    f1 = PLUS[f1][u1]
+                    f2 = PLUS[f2][u2]
+                    f3 = PLUS[f3][u3]
+                    f4 = PLUS[f4][u4]
+                    f5 = PLUS[f5][u5]
+                    f6 = PLUS[f6][u6]
+                    f7 = PLUS[f7][u7]
                     F = (f0, f1, f2, f3, f4, f5, f6, f7)
                 else:
                     # F(i) = Avoid ⊕ Compass ⊕ Beacon, eq. 1: same signs add, a negative vetoes
                     f0, f1, f2, f3, f4, f5, f6, f7 = v0
                     u0, u1, u2, u3, u4, u5, u6, u7 = v2
-                    f0 = f0 + u0 if f0 * u0 >= 0 else (f0 if f0 < u0 else u0)
-                    f1 = f1 + u1 if f1 * u1 >= 0 else (f1 if f1 < u1 else u1)
-                    f2 = f2 + u2 if f2 * u2 >= 0 else (f2 if f2 < u2 else u2)
-                    f3 = f3 + u3 if f3 * u3 >= 0 else (f3 if f3 < u3 else u3)
-                    f4 = f4 + u4 if f4 * u4 >= 0 else (f4 if f4 < u4 else u4)
-                    f5 = f5 + u5 if f5 * u5 >= 0 else (f5 if f5 < u5 else u5)
-                    f6 = f6 + u6 if f6 * u6 >= 0 else (f6 if f6 < u6 else u6)
-                    f7 = f7 + u7 if f7 * u7 >= 0 else (f7 if f7 < u7 else u7)
+                    f0 = PLUS[f0][u0]
+                    f1 = PLUS[f1][u1]
+                    f2 = PLUS[f2][u2]
+                    f3 = PLUS[f3][u3]
+                    f4 = PLUS[f4][u4]
+                    f5 = PLUS[f5][u5]
+                    f6 = PLUS[f6][u6]
+                    f7 = PLUS[f7][u7]
                     u0, u1, u2, u3, u4, u5, u6, u7 = v3
-                    f0 = f0 + u0 if f0 * u0 >= 0 else (f0 if f0 < u0 else u0)
-                    f1 = f1 + u1 if f1 * u1 >= 0 else (f1 if f1 < u1 else u1)
-                    f2 = f2 + u2 if f2 * u2 >= 0 else (f2 if f2 < u2 else u2)
-                    f3 = f3 + u3 if f3 * u3 >= 0 else (f3 if f3 < u3 else u3)
-                    f4 = f4 + u4 if f4 * u4 >= 0 else (f4 if f4 < u4 else u4)
-                    f5 = f5 + u5 if f5 * u5 >= 0 else (f5 if f5 < u5 else u5)
-                    f6 = f6 + u6 if f6 * u6 >= 0 else (f6 if f6 < u6 else u6)
-                    f7 = f7 + u7 if f7 * u7 >= 0 else (f7 if f7 < u7 else u7)
+                    f0 = PLUS[f0][u0]
+                    f1 = PLUS[f1][u1]
+                    f2 = PLUS[f2][u2]
+                    f3 = PLUS[f3][u3]
+                    f4 = PLUS[f4][u4]
+                    f5 = PLUS[f5][u5]
+                    f6 = PLUS[f6][u6]
+                    f7 = PLUS[f7][u7]
                     F = (f0, f1, f2, f3, f4, f5, f6, f7)
         elif m == 1:
             vectors = (v1, v3, )   # of MODES_ON[m]
@@ -1049,14 +1056,14 @@ class Controller(ControllerState):
                     # F(i) = Dodge ⊕ Beacon, eq. 1: same signs add, a negative vetoes
                     f0, f1, f2, f3, f4, f5, f6, f7 = v1
                     u0, u1, u2, u3, u4, u5, u6, u7 = v3
-                    f0 = f0 + u0 if f0 * u0 >= 0 else (f0 if f0 < u0 else u0)
-                    f1 = f1 + u1 if f1 * u1 >= 0 else (f1 if f1 < u1 else u1)
-                    f2 = f2 + u2 if f2 * u2 >= 0 else (f2 if f2 < u2 else u2)
-                    f3 = f3 + u3 if f3 * u3 >= 0 else (f3 if f3 < u3 else u3)
-                    f4 = f4 + u4 if f4 * u4 >= 0 else (f4 if f4 < u4 else u4)
-                    f5 = f5 + u5 if f5 * u5 >= 0 else (f5 if f5 < u5 else u5)
-                    f6 = f6 + u6 if f6 * u6 >= 0 else (f6 if f6 < u6 else u6)
-                    f7 = f7 + u7 if f7 * u7 >= 0 else (f7 if f7 < u7 else u7)
+                    f0 = PLUS[f0][u0]
+                    f1 = PLUS[f1][u1]
+                    f2 = PLUS[f2][u2]
+                    f3 = PLUS[f3][u3]
+                    f4 = PLUS[f4][u4]
+                    f5 = PLUS[f5][u5]
+                    f6 = PLUS[f6][u6]
+                    f7 = PLUS[f7][u7]
                     F = (f0, f1, f2, f3, f4, f5, f6, f7)
         else:
             vectors = (v1, v3, )   # of MODES_ON[m]
@@ -1067,33 +1074,41 @@ class Controller(ControllerState):
                     # F(i) = Dodge ⊕ Beacon, eq. 1: same signs add, a negative vetoes
                     f0, f1, f2, f3, f4, f5, f6, f7 = v1
                     u0, u1, u2, u3, u4, u5, u6, u7 = v3
-                    f0 = f0 + u0 if f0 * u0 >= 0 else (f0 if f0 < u0 else u0)
-                    f1 = f1 + u1 if f1 * u1 >= 0 else (f1 if f1 < u1 else u1)
-                    f2 = f2 + u2 if f2 * u2 >= 0 else (f2 if f2 < u2 else u2)
-                    f3 = f3 + u3 if f3 * u3 >= 0 else (f3 if f3 < u3 else u3)
-                    f4 = f4 + u4 if f4 * u4 >= 0 else (f4 if f4 < u4 else u4)
-                    f5 = f5 + u5 if f5 * u5 >= 0 else (f5 if f5 < u5 else u5)
-                    f6 = f6 + u6 if f6 * u6 >= 0 else (f6 if f6 < u6 else u6)
-                    f7 = f7 + u7 if f7 * u7 >= 0 else (f7 if f7 < u7 else u7)
+                    f0 = PLUS[f0][u0]
+                    f1 = PLUS[f1][u1]
+                    f2 = PLUS[f2][u2]
+                    f3 = PLUS[f3][u3]
+                    f4 = PLUS[f4][u4]
+                    f5 = PLUS[f5][u5]
+                    f6 = PLUS[f6][u6]
+                    f7 = PLUS[f7][u7]
                     F = (f0, f1, f2, f3, f4, f5, f6, f7)
         if potential:
             decider = None
-            top = max(F)
+            F0, F1, F2, F3, F4, F5, F6, F7 = F
+            # the largest, pairwise: max() costs more than the whole tournament
+            top_0 = F0 if F0 > F1 else F1
+            top_1 = F2 if F2 > F3 else F3
+            top_2 = F4 if F4 > F5 else F5
+            top_3 = F6 if F6 > F7 else F7
+            top_4 = top_0 if top_0 > top_1 else top_1
+            top_5 = top_2 if top_2 > top_3 else top_3
+            top = top_4 if top_4 > top_5 else top_5
             if top < 0:
                 best = -1   # every direction vetoed: Stop
-            elif F[0] == top:
+            elif F0 == top:
                 best = 0   # F
-            elif F[1] == top:
+            elif F1 == top:
                 best = 1   # FL
-            elif F[7] == top:
+            elif F7 == top:
                 best = 7   # FR
-            elif F[2] == top:
+            elif F2 == top:
                 best = 2   # L
-            elif F[6] == top:
+            elif F6 == top:
                 best = 6   # R
-            elif F[3] == top:
+            elif F3 == top:
                 best = 3   # BL
-            elif F[5] == top:
+            elif F5 == top:
                 best = 5   # BR
             else:
                 best = 4   # B

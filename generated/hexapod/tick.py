@@ -100,10 +100,15 @@ class ControllerState:
     @property
     def target(self):
         """The landmark the current leg heads for, or None with no mission (or when done)."""
+        return None if self.complete else self.leg_target(self.leg)
+
+    def leg_target(self, leg: int):
+        """The landmark leg number `leg` heads for (a one-landmark route: that one), or None
+        with no mission."""
         r = self.route
-        if not r or self.complete:
+        if not r:
             return None
-        return r[self.leg + 1] if len(r) > 1 else r[0]
+        return r[leg + 1] if len(r) > 1 else r[0]
 
     def leg_bearing(self):
         r = self.route

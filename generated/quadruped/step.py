@@ -7,11 +7,11 @@ Written by pfc.codegen.specialise from the same lowered spec as tables.py; runti
 Locals: d<sensor>_<element> a distance in cm, l<sensor>_<element> a receiver's level (0 none,
 1 wide, 2 short), b<sensor> the direction a landmark sensor names (-1: none), p<sensor> its
 (direction, landmark ID), c<sensor> the compass's leg direction (-1: none), S<module> a
-module's state, v<module> its vector, F the combined potentials, m the mode.
+module's state, v<module> its vector, F the combined potentials (F<direction> each), m the mode.
 """
 
 from . import tables as _t
-from .pf import select
+from .pf import combine_table, select
 from .tables import (COMMANDS, DIRECTIONS, FRONT_ORDER, GUARDED, MODES, MODES_ON, NEAREST, STOP,
     strongest)
 from .tick import (NOTHING, NUMBERS, ControllerState, Decision, classify, compass_degrees, held_for,
@@ -25,6 +25,8 @@ def _plain(readings):
     return {name: readings[name] for name, *_ in _t.SENSORS if name in readings}
 
 
+# x ⊕ y as PLUS[x][y] (pf.combine, eq. 1), for x in -20 .. 20 and y in -10 .. 10
+PLUS = combine_table(-20, 20, -10, 10)
 MODE_TRANSITION_COUNT = (2, 2, 1)
 V0_0 = (6, 2, 0, -10, -10, -10, 0, 2)   # Avoid.Avoid
 V0_1 = (6, 2, 0, -10, -10, -10, -5, -5)   # Avoid.WallR
@@ -208,8 +210,9 @@ class Controller(ControllerState):
     def __init__(self, mission=None, arbiter=None):
         super().__init__(mission, arbiter)
         r = self.route
-        # the bearing of each leg, looked up once
+        # the bearing and the landmark of each leg, looked up once
         self._bearings = tuple(self.bearings.get(f"{r[i]}-{r[i + 1]}") for i in range(len(r) - 1)) or (None,)
+        self._targets = tuple(self.leg_target(i) for i in range(max(len(r) - 1, 1)))
         self._potential = self.arbiter == "potential"
         self.states = (0, 0, 0)
         self.strides = (5, 5)
@@ -253,7 +256,7 @@ class Controller(ControllerState):
             raise no_reading('heading') from None
         if type(r) not in NUMBERS or not -1e9 < r < 1e9:   # the largest reading, exactly
             compass_degrees('heading', r)   # raises the reference's error
-        h1 = round(r) % 360
+        h1 = (r if type(r) is int else round(r)) % 360   # a compass with a resolution reads ints
         # ir, quadruped.pf:92
         try:
             r = readings['ir']
@@ -268,87 +271,91 @@ class Controller(ControllerState):
                 p2 = None
                 b2 = -1
             else:
-                t = self.target
+                t = None if self.complete else self._targets[self.leg]
                 # per receiver: nothing; one well-formed frame, read in place (another landmark's: as if
-                # nothing were seen);
-                # or tick.receiver, to read anything else or refuse it
-                if r2_0 is None:
-                    l2_0 = 0
-                elif type(r2_0) is dict and type(i2_0 := r2_0.get('id')) is int and ((b2_0 := r2_0.get('beam')) == 'wide' or b2_0 == 'short'):
-                    l2_0 = 0 if i2_0 != t and t is not None else 1 if b2_0 == 'wide' else 2
-                else:
-                    l2_0, i2_0 = receiver('ir', r2_0, t)
-                if r2_1 is None:
-                    l2_1 = 0
-                elif type(r2_1) is dict and type(i2_1 := r2_1.get('id')) is int and ((b2_1 := r2_1.get('beam')) == 'wide' or b2_1 == 'short'):
-                    l2_1 = 0 if i2_1 != t and t is not None else 1 if b2_1 == 'wide' else 2
-                else:
-                    l2_1, i2_1 = receiver('ir', r2_1, t)
-                if r2_2 is None:
-                    l2_2 = 0
-                elif type(r2_2) is dict and type(i2_2 := r2_2.get('id')) is int and ((b2_2 := r2_2.get('beam')) == 'wide' or b2_2 == 'short'):
-                    l2_2 = 0 if i2_2 != t and t is not None else 1 if b2_2 == 'wide' else 2
-                else:
-                    l2_2, i2_2 = receiver('ir', r2_2, t)
-                if r2_3 is None:
-                    l2_3 = 0
-                elif type(r2_3) is dict and type(i2_3 := r2_3.get('id')) is int and ((b2_3 := r2_3.get('beam')) == 'wide' or b2_3 == 'short'):
-                    l2_3 = 0 if i2_3 != t and t is not None else 1 if b2_3 == 'wide' else 2
-                else:
-                    l2_3, i2_3 = receiver('ir', r2_3, t)
-                if r2_4 is None:
-                    l2_4 = 0
-                elif type(r2_4) is dict and type(i2_4 := r2_4.get('id')) is int and ((b2_4 := r2_4.get('beam')) == 'wide' or b2_4 == 'short'):
-                    l2_4 = 0 if i2_4 != t and t is not None else 1 if b2_4 == 'wide' else 2
-                else:
-                    l2_4, i2_4 = receiver('ir', r2_4, t)
-                if r2_5 is None:
-                    l2_5 = 0
-                elif type(r2_5) is dict and type(i2_5 := r2_5.get('id')) is int and ((b2_5 := r2_5.get('beam')) == 'wide' or b2_5 == 'short'):
-                    l2_5 = 0 if i2_5 != t and t is not None else 1 if b2_5 == 'wide' else 2
-                else:
-                    l2_5, i2_5 = receiver('ir', r2_5, t)
-                if r2_6 is None:
-                    l2_6 = 0
-                elif type(r2_6) is dict and type(i2_6 := r2_6.get('id')) is int and ((b2_6 := r2_6.get('beam')) == 'wide' or b2_6 == 'short'):
-                    l2_6 = 0 if i2_6 != t and t is not None else 1 if b2_6 == 'wide' else 2
-                else:
-                    l2_6, i2_6 = receiver('ir', r2_6, t)
-                lv2 = (l2_0, l2_1, l2_2, l2_3, l2_4, l2_5, l2_6)
-                # the strongest beam names the landmark, the first of equals in front order
-                if l2_3 == 2:
-                    p2 = (0, i2_3)   # ir[3], F
-                elif l2_2 == 2:
-                    p2 = (0, i2_2)   # ir[2], F
-                elif l2_4 == 2:
-                    p2 = (0, i2_4)   # ir[4], F
-                elif l2_1 == 2:
-                    p2 = (7, i2_1)   # ir[1], FR
-                elif l2_5 == 2:
-                    p2 = (1, i2_5)   # ir[5], FL
-                elif l2_0 == 2:
-                    p2 = (6, i2_0)   # ir[0], R
-                elif l2_6 == 2:
-                    p2 = (2, i2_6)   # ir[6], L
-                elif l2_3 == 1:
-                    p2 = (0, i2_3)   # ir[3], F
-                elif l2_2 == 1:
-                    p2 = (0, i2_2)   # ir[2], F
-                elif l2_4 == 1:
-                    p2 = (0, i2_4)   # ir[4], F
-                elif l2_1 == 1:
-                    p2 = (7, i2_1)   # ir[1], FR
-                elif l2_5 == 1:
-                    p2 = (1, i2_5)   # ir[5], FL
-                elif l2_0 == 1:
-                    p2 = (6, i2_0)   # ir[0], R
-                elif l2_6 == 1:
-                    p2 = (2, i2_6)   # ir[6], L
-                else:
-                    p2 = None
-                b2 = -1 if p2 is None else p2[0]
+                # nothing were seen); or tick.receiver, to read anything else or refuse it. A plain dict
+                # without `id` or `beam` raises KeyError: tick.receivers below reads or refuses it all
+                try:
+                    if r2_0 is None:
+                        l2_0 = 0
+                    elif type(r2_0) is dict and type(i2_0 := r2_0['id']) is int and ((b2_0 := r2_0['beam']) == 'wide' or b2_0 == 'short'):
+                        l2_0 = 0 if i2_0 != t and t is not None else 1 if b2_0 == 'wide' else 2
+                    else:
+                        l2_0, i2_0 = receiver('ir', r2_0, t)
+                    if r2_1 is None:
+                        l2_1 = 0
+                    elif type(r2_1) is dict and type(i2_1 := r2_1['id']) is int and ((b2_1 := r2_1['beam']) == 'wide' or b2_1 == 'short'):
+                        l2_1 = 0 if i2_1 != t and t is not None else 1 if b2_1 == 'wide' else 2
+                    else:
+                        l2_1, i2_1 = receiver('ir', r2_1, t)
+                    if r2_2 is None:
+                        l2_2 = 0
+                    elif type(r2_2) is dict and type(i2_2 := r2_2['id']) is int and ((b2_2 := r2_2['beam']) == 'wide' or b2_2 == 'short'):
+                        l2_2 = 0 if i2_2 != t and t is not None else 1 if b2_2 == 'wide' else 2
+                    else:
+                        l2_2, i2_2 = receiver('ir', r2_2, t)
+                    if r2_3 is None:
+                        l2_3 = 0
+                    elif type(r2_3) is dict and type(i2_3 := r2_3['id']) is int and ((b2_3 := r2_3['beam']) == 'wide' or b2_3 == 'short'):
+                        l2_3 = 0 if i2_3 != t and t is not None else 1 if b2_3 == 'wide' else 2
+                    else:
+                        l2_3, i2_3 = receiver('ir', r2_3, t)
+                    if r2_4 is None:
+                        l2_4 = 0
+                    elif type(r2_4) is dict and type(i2_4 := r2_4['id']) is int and ((b2_4 := r2_4['beam']) == 'wide' or b2_4 == 'short'):
+                        l2_4 = 0 if i2_4 != t and t is not None else 1 if b2_4 == 'wide' else 2
+                    else:
+                        l2_4, i2_4 = receiver('ir', r2_4, t)
+                    if r2_5 is None:
+                        l2_5 = 0
+                    elif type(r2_5) is dict and type(i2_5 := r2_5['id']) is int and ((b2_5 := r2_5['beam']) == 'wide' or b2_5 == 'short'):
+                        l2_5 = 0 if i2_5 != t and t is not None else 1 if b2_5 == 'wide' else 2
+                    else:
+                        l2_5, i2_5 = receiver('ir', r2_5, t)
+                    if r2_6 is None:
+                        l2_6 = 0
+                    elif type(r2_6) is dict and type(i2_6 := r2_6['id']) is int and ((b2_6 := r2_6['beam']) == 'wide' or b2_6 == 'short'):
+                        l2_6 = 0 if i2_6 != t and t is not None else 1 if b2_6 == 'wide' else 2
+                    else:
+                        l2_6, i2_6 = receiver('ir', r2_6, t)
+                    lv2 = (l2_0, l2_1, l2_2, l2_3, l2_4, l2_5, l2_6)
+                except KeyError:
+                    pass   # lv2 is still None
+                if lv2 is not None:
+                    # the strongest beam names the landmark, the first of equals in front order
+                    if l2_3 == 2:
+                        p2 = (0, i2_3)   # ir[3], F
+                    elif l2_2 == 2:
+                        p2 = (0, i2_2)   # ir[2], F
+                    elif l2_4 == 2:
+                        p2 = (0, i2_4)   # ir[4], F
+                    elif l2_1 == 2:
+                        p2 = (7, i2_1)   # ir[1], FR
+                    elif l2_5 == 2:
+                        p2 = (1, i2_5)   # ir[5], FL
+                    elif l2_0 == 2:
+                        p2 = (6, i2_0)   # ir[0], R
+                    elif l2_6 == 2:
+                        p2 = (2, i2_6)   # ir[6], L
+                    elif l2_3 == 1:
+                        p2 = (0, i2_3)   # ir[3], F
+                    elif l2_2 == 1:
+                        p2 = (0, i2_2)   # ir[2], F
+                    elif l2_4 == 1:
+                        p2 = (0, i2_4)   # ir[4], F
+                    elif l2_1 == 1:
+                        p2 = (7, i2_1)   # ir[1], FR
+                    elif l2_5 == 1:
+                        p2 = (1, i2_5)   # ir[5], FL
+                    elif l2_0 == 1:
+                        p2 = (6, i2_0)   # ir[0], R
+                    elif l2_6 == 1:
+                        p2 = (2, i2_6)   # ir[6], L
+                    else:
+                        p2 = None
+                    b2 = -1 if p2 is None else p2[0]
         if lv2 is None:
-            lv2, ids = receivers('ir', r, 7, self.target)
+            lv2, ids = receivers('ir', r, 7, None if self.complete else self._targets[self.leg])
             l2_0, l2_1, l2_2, l2_3, l2_4, l2_5, l2_6 = lv2
             best = strongest(2, lv2) if any(lv2) else None
             p2 = None if best is None else (GUARDED[2][best][0], ids[best])   # (direction, landmark)
@@ -811,36 +818,36 @@ class Controller(ControllerState):
                     # F(i) = Avoid ⊕ Compass, eq. 1: same signs add, a negative vetoes
                     f0, f1, f2, f3, f4, f5, f6, f7 = v0
                     u0, u1, u2, u3, u4, u5, u6, u7 = v1
-                    f0 = f0 + u0 if f0 * u0 >= 0 else (f0 if f0 < u0 else u0)
-                    f1 = f1 + u1 if f1 * u1 >= 0 else (f1 if f1 < u1 else u1)
-                    f2 = f2 + u2 if f2 * u2 >= 0 else (f2 if f2 < u2 else u2)
-                    f3 = f3 + u3 if f3 * u3 >= 0 else (f3 if f3 < u3 else u3)
-                    f4 = f4 + u4 if f4 * u4 >= 0 else (f4 if f4 < u4 else u4)
-                    f5 = f5 + u5 if f5 * u5 >= 0 else (f5 if f5 < u5 else u5)
-                    f6 = f6 + u6 if f6 * u6 >= 0 else (f6 if f6 < u6 else u6)
-                    f7 = f7 + u7 if f7 * u7 >= 0 else (f7 if f7 < u7 else u7)
+                    f0 = PLUS[f0][u0]
+                    f1 = PLUS[f1][u1]
+                    f2 = PLUS[f2][u2]
+                    f3 = PLUS[f3][u3]
+                    f4 = PLUS[f4][u4]
+                    f5 = PLUS[f5][u5]
+                    f6 = PLUS[f6][u6]
+                    f7 = PLUS[f7][u7]
                     F = (f0, f1, f2, f3, f4, f5, f6, f7)
                 else:
                     # F(i) = Avoid ⊕ Compass ⊕ LMnavi, eq. 1: same signs add, a negative vetoes
                     f0, f1, f2, f3, f4, f5, f6, f7 = v0
                     u0, u1, u2, u3, u4, u5, u6, u7 = v1
-                    f0 = f0 + u0 if f0 * u0 >= 0 else (f0 if f0 < u0 else u0)
-                    f1 = f1 + u1 if f1 * u1 >= 0 else (f1 if f1 < u1 else u1)
-                    f2 = f2 + u2 if f2 * u2 >= 0 else (f2 if f2 < u2 else u2)
-                    f3 = f3 + u3 if f3 * u3 >= 0 else (f3 if f3 < u3 else u3)
-                    f4 = f4 + u4 if f4 * u4 >= 0 else (f4 if f4 < u4 else u4)
-                    f5 = f5 + u5 if f5 * u5 >= 0 else (f5 if f5 < u5 else u5)
-                    f6 = f6 + u6 if f6 * u6 >= 0 else (f6 if f6 < u6 else u6)
-                    f7 = f7 + u7 if f7 * u7 >= 0 else (f7 if f7 < u7 else u7)
+                    f0 = PLUS[f0][u0]
+                    f1 = PLUS[f1][u1]
+                    f2 = PLUS[f2][u2]
+                    f3 = PLUS[f3][u3]
+                    f4 = PLUS[f4][u4]
+                    f5 = PLUS[f5][u5]
+                    f6 = PLUS[f6][u6]
+                    f7 = PLUS[f7][u7]
                     u0, u1, u2, u3, u4, u5, u6, u7 = v2
-                    f0 = f0 + u0 if f0 * u0 >= 0 else (f0 if f0 < u0 else u0)
-                    f1 = f1 + u1 if f1 * u1 >= 0 else (f1 if f1 < u1 else u1)
-                    f2 = f2 + u2 if f2 * u2 >= 0 else (f2 if f2 < u2 else u2)
-                    f3 = f3 + u3 if f3 * u3 >= 0 else (f3 if f3 < u3 else u3)
-                    f4 = f4 + u4 if f4 * u4 >= 0 else (f4 if f4 < u4 else u4)
-                    f5 = f5 + u5 if f5 * u5 >= 0 else (f5 if f5 < u5 else u5)
-                    f6 = f6 + u6 if f6 * u6 >= 0 else (f6 if f6 < u6 else u6)
-                    f7 = f7 + u7 if f7 * u7 >= 0 else (f7 if f7 < u7 else u7)
+                    f0 = PLUS[f0][u0]
+                    f1 = PLUS[f1][u1]
+                    f2 = PLUS[f2][u2]
+                    f3 = PLUS[f3][u3]
+                    f4 = PLUS[f4][u4]
+                    f5 = PLUS[f5][u5]
+                    f6 = PLUS[f6][u6]
+                    f7 = PLUS[f7][u7]
                     F = (f0, f1, f2, f3, f4, f5, f6, f7)
         elif m == 1:
             vectors = (v0, v2, )   # of MODES_ON[m]
@@ -851,14 +858,14 @@ class Controller(ControllerState):
                     # F(i) = Avoid ⊕ LMnavi, eq. 1: same signs add, a negative vetoes
                     f0, f1, f2, f3, f4, f5, f6, f7 = v0
                     u0, u1, u2, u3, u4, u5, u6, u7 = v2
-                    f0 = f0 + u0 if f0 * u0 >= 0 else (f0 if f0 < u0 else u0)
-                    f1 = f1 + u1 if f1 * u1 >= 0 else (f1 if f1 < u1 else u1)
-                    f2 = f2 + u2 if f2 * u2 >= 0 else (f2 if f2 < u2 else u2)
-                    f3 = f3 + u3 if f3 * u3 >= 0 else (f3 if f3 < u3 else u3)
-                    f4 = f4 + u4 if f4 * u4 >= 0 else (f4 if f4 < u4 else u4)
-                    f5 = f5 + u5 if f5 * u5 >= 0 else (f5 if f5 < u5 else u5)
-                    f6 = f6 + u6 if f6 * u6 >= 0 else (f6 if f6 < u6 else u6)
-                    f7 = f7 + u7 if f7 * u7 >= 0 else (f7 if f7 < u7 else u7)
+                    f0 = PLUS[f0][u0]
+                    f1 = PLUS[f1][u1]
+                    f2 = PLUS[f2][u2]
+                    f3 = PLUS[f3][u3]
+                    f4 = PLUS[f4][u4]
+                    f5 = PLUS[f5][u5]
+                    f6 = PLUS[f6][u6]
+                    f7 = PLUS[f7][u7]
                     F = (f0, f1, f2, f3, f4, f5, f6, f7)
         else:
             vectors = (v2, )   # of MODES_ON[m]
@@ -869,22 +876,30 @@ class Controller(ControllerState):
                     F = v2
         if potential:
             decider = None
-            top = max(F)
+            F0, F1, F2, F3, F4, F5, F6, F7 = F
+            # the largest, pairwise: max() costs more than the whole tournament
+            top_0 = F0 if F0 > F1 else F1
+            top_1 = F2 if F2 > F3 else F3
+            top_2 = F4 if F4 > F5 else F5
+            top_3 = F6 if F6 > F7 else F7
+            top_4 = top_0 if top_0 > top_1 else top_1
+            top_5 = top_2 if top_2 > top_3 else top_3
+            top = top_4 if top_4 > top_5 else top_5
             if top < 0:
                 best = -1   # every direction vetoed: Stop
-            elif F[0] == top:
+            elif F0 == top:
                 best = 0   # F
-            elif F[1] == top:
+            elif F1 == top:
                 best = 1   # FL
-            elif F[7] == top:
+            elif F7 == top:
                 best = 7   # FR
-            elif F[2] == top:
+            elif F2 == top:
                 best = 2   # L
-            elif F[6] == top:
+            elif F6 == top:
                 best = 6   # R
-            elif F[3] == top:
+            elif F3 == top:
                 best = 3   # BL
-            elif F[5] == top:
+            elif F5 == top:
                 best = 5   # BR
             else:
                 best = 4   # B

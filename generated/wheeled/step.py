@@ -7,11 +7,11 @@ Written by pfc.codegen.specialise from the same lowered spec as tables.py; runti
 Locals: d<sensor>_<element> a distance in cm, l<sensor>_<element> a receiver's level (0 none,
 1 wide, 2 short), b<sensor> the direction a landmark sensor names (-1: none), p<sensor> its
 (direction, landmark ID), c<sensor> the compass's leg direction (-1: none), S<module> a
-module's state, v<module> its vector, F the combined potentials, m the mode.
+module's state, v<module> its vector, F the combined potentials (F<direction> each), m the mode.
 """
 
 from . import tables as _t
-from .pf import select
+from .pf import combine_table, select
 from .tables import COMMANDS, DIRECTIONS, FRONT_ORDER, MODES, MODES_ON, STOP
 from .tick import NOTHING, NUMBERS, ControllerState, Decision, classify, held_for, no_reading
 
@@ -23,6 +23,8 @@ def _plain(readings):
     return {name: readings[name] for name, *_ in _t.SENSORS if name in readings}
 
 
+# x ⊕ y as PLUS[x][y] (pf.combine, eq. 1), for x in -20 .. 20 and y in -10 .. 10
+PLUS = combine_table(-20, 20, -10, 10)
 MODE_TRANSITION_COUNT = (2, 2, 1)
 V0_0 = (8, 2, -10, 2)   # Avoid.Clear
 V0_1 = (-5, 3, -10, 6)   # Avoid.TurnRight
@@ -80,8 +82,9 @@ class Controller(ControllerState):
     def __init__(self, mission=None, arbiter=None):
         super().__init__(mission, arbiter)
         r = self.route
-        # the bearing of each leg, looked up once
+        # the bearing and the landmark of each leg, looked up once
         self._bearings = tuple(self.bearings.get(f"{r[i]}-{r[i + 1]}") for i in range(len(r) - 1)) or (None,)
+        self._targets = tuple(self.leg_target(i) for i in range(max(len(r) - 1, 1)))
         self._potential = self.arbiter == "potential"
         self.states = (0, 0, 0)
         self.strides = (3, 3)
@@ -435,15 +438,15 @@ class Controller(ControllerState):
                 # F(i) = Avoid ⊕ WallFollow ⊕ Wander, eq. 1: same signs add, a negative vetoes
                 f0, f1, f2, f3 = v0
                 u0, u1, u2, u3 = v1
-                f0 = f0 + u0 if f0 * u0 >= 0 else (f0 if f0 < u0 else u0)
-                f1 = f1 + u1 if f1 * u1 >= 0 else (f1 if f1 < u1 else u1)
-                f2 = f2 + u2 if f2 * u2 >= 0 else (f2 if f2 < u2 else u2)
-                f3 = f3 + u3 if f3 * u3 >= 0 else (f3 if f3 < u3 else u3)
+                f0 = PLUS[f0][u0]
+                f1 = PLUS[f1][u1]
+                f2 = PLUS[f2][u2]
+                f3 = PLUS[f3][u3]
                 u0, u1, u2, u3 = v2
-                f0 = f0 + u0 if f0 * u0 >= 0 else (f0 if f0 < u0 else u0)
-                f1 = f1 + u1 if f1 * u1 >= 0 else (f1 if f1 < u1 else u1)
-                f2 = f2 + u2 if f2 * u2 >= 0 else (f2 if f2 < u2 else u2)
-                f3 = f3 + u3 if f3 * u3 >= 0 else (f3 if f3 < u3 else u3)
+                f0 = PLUS[f0][u0]
+                f1 = PLUS[f1][u1]
+                f2 = PLUS[f2][u2]
+                f3 = PLUS[f3][u3]
                 F = (f0, f1, f2, f3)
         elif m == 1:
             vectors = (v0, v2, )   # of MODES_ON[m]
@@ -451,10 +454,10 @@ class Controller(ControllerState):
                 # F(i) = Avoid ⊕ Wander, eq. 1: same signs add, a negative vetoes
                 f0, f1, f2, f3 = v0
                 u0, u1, u2, u3 = v2
-                f0 = f0 + u0 if f0 * u0 >= 0 else (f0 if f0 < u0 else u0)
-                f1 = f1 + u1 if f1 * u1 >= 0 else (f1 if f1 < u1 else u1)
-                f2 = f2 + u2 if f2 * u2 >= 0 else (f2 if f2 < u2 else u2)
-                f3 = f3 + u3 if f3 * u3 >= 0 else (f3 if f3 < u3 else u3)
+                f0 = PLUS[f0][u0]
+                f1 = PLUS[f1][u1]
+                f2 = PLUS[f2][u2]
+                f3 = PLUS[f3][u3]
                 F = (f0, f1, f2, f3)
         else:
             vectors = (v0, )   # of MODES_ON[m]
@@ -462,14 +465,18 @@ class Controller(ControllerState):
                 F = v0
         if potential:
             decider = None
-            top = max(F)
+            F0, F1, F2, F3 = F
+            # the largest, pairwise: max() costs more than the whole tournament
+            top_0 = F0 if F0 > F1 else F1
+            top_1 = F2 if F2 > F3 else F3
+            top = top_0 if top_0 > top_1 else top_1
             if top < 0:
                 best = -1   # every direction vetoed: Stop
-            elif F[0] == top:
+            elif F0 == top:
                 best = 0   # F
-            elif F[1] == top:
+            elif F1 == top:
                 best = 1   # L
-            elif F[3] == top:
+            elif F3 == top:
                 best = 3   # R
             else:
                 best = 2   # B

@@ -35,6 +35,7 @@ INDENT = "    "
 LONG_CHAIN = 24     # transitions: more than this and the chain is flat `if`s (a long elif nests in the AST)
 TABLE_STRIDES = 64  # strides within 0 .. this: their successors are one table; else computed
 MAX_ZERO_VARIANTS = 2   # per mode, modules whose ⊕ is skipped when their vector is ZERO (2^n sums written)
+PLUS_CELLS = 4096   # the sums index a table of x ⊕ y when it has at most this many cells; else compute
 
 
 def _py(value) -> str:
@@ -85,6 +86,7 @@ class _Specialiser:
         # modules with a state whose vector is 0 everywhere, whatever the readings
         self.zeroable = [any(st["peak"] is None and not st["rules"] and not any(st["base"]) for st in mod["states"])
                          for mod in low.modules]
+        self.plus = self.plus_table()
 
     # ------------------------------------------------------------ guards
     _ATOM = re.compile(r"bearing_of\((\d+), lv\[\d+\]\)|lv\[(\d+)\]\[(\d+)\] (<=|>=|==|!=|<|>) (-?\d+)|S\[(\d+)\]")
@@ -250,7 +252,7 @@ class _Specialiser:
             else:
                 with c.block("if type(r) not in NUMBERS or not -1e9 < r < 1e9:   # the largest reading, exactly"):
                     c(f"compass_degrees({name!r}, r)   # raises the reference's error")
-                c(f"h{k} = round(r) % 360")
+                c(f"h{k} = (r if type(r) is int else round(r)) % 360   # a compass with a resolution reads ints")
         if self.mission_compass is not None:
             k = self.mission_compass
             c("# the leg's bearing, relative to the heading (compass bearings turn clockwise, directions counter-clockwise)")
@@ -263,7 +265,8 @@ class _Specialiser:
         c, L, name, count = self.code, self.L, s["name"], s["count"]
         raw = [f"r{k}_{e}" for e in range(count)]
         levels = [f"l{k}_{e}" for e in range(count)]
-        target = "self.target" if L.mission is not None else "None"   # only a leg's landmark counts
+        # only a leg's landmark counts (tick.ControllerState.target)
+        target = "None if self.complete else self._targets[self.leg]" if L.mission is not None else "None"
         c(f"lv{k} = None")
         with c.block(f"if (type(r) is list or type(r) is tuple) and len(r) == {count}:"):
             c(f"{', '.join(raw)}{',' if count == 1 else ''} = r")
@@ -277,29 +280,33 @@ class _Specialiser:
                     c(f"t = {target}")
                 t = "t" if target != "None" else "None"
                 c("# per receiver: nothing; one well-formed frame, read in place (another landmark's: as if")
-                c("# nothing were seen);")
-                c("# or tick.receiver, to read anything else or refuse it")
-                for e, x in enumerate(raw):
-                    ident, beam = f"i{k}_{e}", f"b{k}_{e}"
-                    with c.block(f"if {x} is None:"):
-                        c(f"{levels[e]} = 0")
-                    with c.block(f"elif type({x}) is dict and type({ident} := {x}.get('id')) is int and "
-                                 f"(({beam} := {x}.get('beam')) == 'wide' or {beam} == 'short'):"):
-                        seen = f"1 if {beam} == 'wide' else 2"
-                        c(f"{levels[e]} = 0 if {ident} != t and t is not None else {seen}" if t == "t"
-                          else f"{levels[e]} = {seen}")
+                c("# nothing were seen); or tick.receiver, to read anything else or refuse it. A plain dict")
+                c("# without `id` or `beam` raises KeyError: tick.receivers below reads or refuses it all")
+                with c.block("try:"):
+                    for e, x in enumerate(raw):
+                        ident, beam = f"i{k}_{e}", f"b{k}_{e}"
+                        with c.block(f"if {x} is None:"):
+                            c(f"{levels[e]} = 0")
+                        with c.block(f"elif type({x}) is dict and type({ident} := {x}['id']) is int and "
+                                     f"(({beam} := {x}['beam']) == 'wide' or {beam} == 'short'):"):
+                            seen = f"1 if {beam} == 'wide' else 2"
+                            c(f"{levels[e]} = 0 if {ident} != t and t is not None else {seen}" if t == "t"
+                              else f"{levels[e]} = {seen}")
+                        with c.block("else:"):
+                            c(f"{levels[e]}, {ident} = receiver({name!r}, {x}, {t})")
+                    c(f"lv{k} = ({', '.join(levels)}{',' if count == 1 else ''})")
+                with c.block("except KeyError:"):
+                    c(f"pass   # lv{k} is still None")
+                with c.block(f"if lv{k} is not None:"):
+                    c("# the strongest beam names the landmark, the first of equals in front order")
+                    cases = [(f"{levels[e]} == {lvl}", e) for lvl in (2, 1) for e in s["order"]]
+                    for i, (test, e) in enumerate(cases):
+                        with c.block(f"{'if' if i == 0 else 'elif'} {test}:"):
+                            d = s["guards"][e][0]
+                            c(f"p{k} = ({d}, i{k}_{e})   # {name}[{e}], {L.directions[d]}")
                     with c.block("else:"):
-                        c(f"{levels[e]}, {ident} = receiver({name!r}, {x}, {t})")
-                c(f"lv{k} = ({', '.join(levels)}{',' if count == 1 else ''})")
-                c("# the strongest beam names the landmark, the first of equals in front order")
-                cases = [(f"{levels[e]} == {lvl}", e) for lvl in (2, 1) for e in s["order"]]
-                for i, (test, e) in enumerate(cases):
-                    with c.block(f"{'if' if i == 0 else 'elif'} {test}:"):
-                        d = s["guards"][e][0]
-                        c(f"p{k} = ({d}, i{k}_{e})   # {name}[{e}], {L.directions[d]}")
-                with c.block("else:"):
-                    c(f"p{k} = None")
-                c(f"b{k} = -1 if p{k} is None else p{k}[0]")
+                        c(f"p{k} = None")
+                    c(f"b{k} = -1 if p{k} is None else p{k}[0]")
         with c.block(f"if lv{k} is None:"):
             c(f"lv{k}, ids = receivers({name!r}, r, {count}, {target})")
             c(f"{', '.join(levels)}{',' if count == 1 else ''} = lv{k}")
@@ -526,8 +533,11 @@ class _Specialiser:
         self.dispatch("m", len(L.modes), per_mode)
         with c.block("if potential:"):
             c("decider = None")
-            c("top = max(F)")
-            cases = [(f"F[{d}] == top", [f"best = {d}   # {L.directions[d]}"]) for d in L.front_order[:-1]]
+            names = [f"F{d}" for d in range(self.n)]
+            c(f"{', '.join(names)}{',' if self.n == 1 else ''} = F")
+            c("# the largest, pairwise: max() costs more than the whole tournament")
+            _tournament(c, "top", names, ">")
+            cases = [(f"F{d} == top", [f"best = {d}   # {L.directions[d]}"]) for d in L.front_order[:-1]]
             last = L.front_order[-1]
             self.chain([("top < 0", ["best = -1   # every direction vetoed: Stop"])] + cases,
                        [f"best = {last}   # {L.directions[last]}"])
@@ -544,6 +554,20 @@ class _Specialiser:
             self.chain(cases, [])
         with c.block("if self.complete:"):
             c("best = -1")
+
+    def plus_table(self) -> str | None:
+        """The name of the table of x ⊕ y the sums index, or None to compute them. Every
+        potential lies in lo .. hi (the checks see to it), so a sum of n vectors in n * lo ..
+        n * hi: the left operand of the last ⊕ of the largest mode's sum in (n - 1) times that."""
+        L = self.L
+        n = max((len(md["on"]) for md in L.modes), default=0)
+        y_lo, y_hi = min(L.lo, 0), max(L.hi, 0)
+        x_lo, x_hi = (n - 1) * y_lo, (n - 1) * y_hi
+        if n < 2 or (x_hi - x_lo + 1) * (y_hi - y_lo + 1) > PLUS_CELLS:
+            return None
+        self.consts.append(f"# x ⊕ y as PLUS[x][y] (pf.combine, eq. 1), for x in {x_lo} .. {x_hi} and y in {y_lo} .. {y_hi}")
+        self.consts.append(f"PLUS = combine_table({x_lo}, {x_hi}, {y_lo}, {y_hi})")
+        return "PLUS"
 
     def combine(self, on: list[int], zeroable: list[int]):
         """F = ⊕ of the vectors of the modules on; a module whose vector is ZERO this tick adds
@@ -567,7 +591,8 @@ class _Specialiser:
             for k in on[1:]:
                 c(f"{', '.join(f'u{d}' for d in range(self.n))}{comma} = v{k}")
                 for d in range(self.n):
-                    c(f"f{d} = f{d} + u{d} if f{d} * u{d} >= 0 else (f{d} if f{d} < u{d} else u{d})")
+                    c(f"f{d} = {self.plus}[f{d}][u{d}]" if self.plus else
+                      f"f{d} = f{d} + u{d} if f{d} * u{d} >= 0 else (f{d} if f{d} < u{d} else u{d})")
             c(f"F = ({', '.join(f'f{d}' for d in range(self.n))}{comma})")
 
     # ------------------------------------------------------------ 5. Table 1, the strides
@@ -657,7 +682,7 @@ def _in_cm(x: str, thresholds, op: str, n: int) -> str:
 
 
 # what step.py may import; each name only where the code uses it
-_IMPORTS = (("pf", ("select", "strides_after")),
+_IMPORTS = (("pf", ("combine_table", "select", "strides_after")),
             ("tables", ("COMMANDS", "DIRECTIONS", "EFFECTS", "FRONT_ORDER", "GUARDED", "MISSION", "MODES",
                         "MODES_ON", "NEAREST", "STOP", "strongest")),
             ("tick", ("LARGEST", "NOTHING", "NUMBERS", "ControllerState", "Decision", "classify",
@@ -689,7 +714,7 @@ Written by pfc.codegen.specialise from the same lowered spec as tables.py; runti
 Locals: d<sensor>_<element> a distance in cm, l<sensor>_<element> a receiver's level (0 none,
 1 wide, 2 short), b<sensor> the direction a landmark sensor names (-1: none), p<sensor> its
 (direction, landmark ID), c<sensor> the compass's leg direction (-1: none), S<module> a
-module's state, v<module> its vector, F the combined potentials, m the mode.
+module's state, v<module> its vector, F the combined potentials (F<direction> each), m the mode.
 """
 
 '''
@@ -713,8 +738,9 @@ _CLASS = '''class Controller(ControllerState):
     def __init__(self, mission=None, arbiter=None):
         super().__init__(mission, arbiter)
         r = self.route
-        # the bearing of each leg, looked up once
+        # the bearing and the landmark of each leg, looked up once
         self._bearings = tuple(self.bearings.get(f"{{r[i]}}-{{r[i + 1]}}") for i in range(len(r) - 1)) or (None,)
+        self._targets = tuple(self.leg_target(i) for i in range(max(len(r) - 1, 1)))
         self._potential = self.arbiter == "potential"
         self.states = ({initial})
         self.strides = {start}
