@@ -110,8 +110,12 @@ for mission, readings in runs:
 """
 
 
+HASH_SEEDS = (0, 1, 2, 3)   # str hashes move dict and set layouts: a few hundred instructions a step
+
+
 def instructions(runs, which: str, steps=1000):
-    """Instructions per step under callgrind, or None without valgrind."""
+    """Instructions per step under callgrind, or None without valgrind: the mean over
+    HASH_SEEDS, each a fixed PYTHONHASHSEED, so that two trees compare like for like."""
     if shutil.which("valgrind") is None:
         return None
     with tempfile.TemporaryDirectory() as tmp:
@@ -121,14 +125,17 @@ def instructions(runs, which: str, steps=1000):
         with open(script, "w") as f:
             f.write(CALLGRIND_SCRIPT)
         path = ":".join([os.path.join(ROOT, "generated"), PEERS])
-        counts = []
-        for n in (0, steps):
-            out = subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={tmp}/cg.out",
-                                  sys.executable, script, data, str(n), path, which],
-                                 capture_output=True, text=True)
-            line = next(x for x in out.stderr.splitlines() if "Collected" in x)
-            counts.append(int(line.split()[-1]))
-        return (counts[1] - counts[0]) / (steps * len(runs))
+        per_seed = []
+        for seed in HASH_SEEDS:
+            counts = []
+            for n in (0, steps):
+                out = subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={tmp}/cg.out",
+                                      sys.executable, script, data, str(n), path, which],
+                                     capture_output=True, text=True, env=dict(os.environ, PYTHONHASHSEED=str(seed)))
+                line = next(x for x in out.stderr.splitlines() if "Collected" in x)
+                counts.append(int(line.split()[-1]))
+            per_seed.append((counts[1] - counts[0]) / (steps * len(runs)))
+        return statistics.mean(per_seed)
 
 
 def main():
