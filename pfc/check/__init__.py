@@ -33,7 +33,7 @@ def check_spec(spec: m.Spec, exhaustive: bool = True) -> list[Diagnostic]:
     return check_report(spec, exhaustive)[0]
 
 
-def check_report(spec: m.Spec, exhaustive: bool = True) -> tuple[list[Diagnostic], Report]:
+def check_report(spec: m.Spec, exhaustive: bool) -> tuple[list[Diagnostic], Report]:
     """As check_spec, with what the checks that passed established.
 
     The exhaustive checks (pfc.check.verify) and the body check (pfc.check.body) run on a
