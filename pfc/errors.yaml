@@ -1174,7 +1174,8 @@ codes:
       An expectation's direction, command (`behavior`), mode, module (`states`, `decider`), state
       and event names are the spec's (its commands include `Stop`, its events the mission's `leg`
       and `complete`); a misspelt one could never match, so it is an error before anything runs.
-      So is `arbiter: subsumption` for a spec with no `subsumption` list.
+      So is `arbiter: subsumption` for a spec with no `subsumption` list, and a `mission` for a
+      spec that declares none (its controller would ignore it).
     error: |
       readings:
         blocked: {dist: [50, 10, 50]}

@@ -146,6 +146,12 @@ class _Loader(Reader):
     def mission(self, node) -> dict | None:
         if isinstance(node, yaml.ScalarNode) and node.tag == "tag:yaml.org,2002:null":
             return None
+        if not self.t.MISSION:
+            # the controller would take it and do nothing with it: the scenarios would pass
+            # while testing no mission at all
+            self.error(node, "mission", "the spec declares no mission: its controller would ignore this one",
+                       "add a `mission { ... }` block to the spec, or remove this one", UNKNOWN_NAME)
+            return None
         keys = self.mapping(node, "mission", {"route": True, "bearings": False}) or {}
         route = [self.integer(v, f"mission.route[{j}]")
                  for j, v in enumerate(self.sequence(keys.get("route"), "mission.route", 1) or [])]

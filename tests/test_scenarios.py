@@ -114,6 +114,22 @@ LOADER_ONLY = [
 ]
 
 
+def test_a_mission_for_a_spec_without_one_is_refused_at_its_place(tmp_path):
+    """wheeled.pf declares no mission: its controller would take a scenario's and ignore it."""
+    loaded = load(str(ROOT / "specs" / "wheeled.pf"))
+    package = compiled_controller(loaded.spec, loaded.sources)
+    text = (ROOT / "specs/scenarios/wheeled.yaml").read_text()
+    assert "mission" not in yaml.safe_load(text)
+    load_suite(str(tmp_path / "s.yaml"), package.tables, text)      # as shipped: fine
+    text = text.replace("\nreadings:\n", "\nmission: {route: [1, 2]}\n\nreadings:\n", 1)
+    with pytest.raises(YamlError) as caught:
+        load_suite(str(tmp_path / "s.yaml"), package.tables, text)
+    [d] = caught.value.diagnostics
+    assert (d.code, d.span.line) == ("Y0704", text.splitlines().index("mission: {route: [1, 2]}") + 1)
+    assert d.message == "mission: the spec declares no mission: its controller would ignore this one"
+    assert "mission { ... }" in d.hint
+
+
 def edited(change) -> str:
     old, new = change
     assert BASE.count(old) == 1, old
