@@ -461,3 +461,19 @@ def test_deploy_lists_rolls_back_and_asks_for_a_reload_locally_and_over_ssh(pack
 def pathlib_of(target):
     import pathlib
     return pathlib.Path(str(target).split(":", 1)[1] if "@" in str(target) else target)
+
+
+def test_the_dry_run_plan_names_exactly_the_files_added_removed_and_changed():
+    """Against a live version whose step.py differs, which lacks tables.py and has a notes.txt:
+    the unchanged files are not listed, the others each once, in name order."""
+    from pfc.deploy import plan
+    from pfc.runtime.drivers import version_id
+
+    manifest = json.loads((ROOT / "generated" / "quadruped" / "manifest.json").read_text())
+    live = dict(manifest["files"], **{"step.py": "0" * 64, "notes.txt": "1" * 64})
+    del live["tables.py"]
+    lines = plan("quadruped", manifest, {"version": "quadruped-old", "files": live})
+    assert lines == [f"replace quadruped-old with {version_id('quadruped', manifest)}",
+                     "  remove notes.txt", "  change step.py", "  add tables.py"]
+    assert plan("quadruped", manifest, {"version": "quadruped-old", "files": manifest["files"]}) == \
+        [f"replace quadruped-old with {version_id('quadruped', manifest)}"]
