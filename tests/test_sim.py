@@ -12,7 +12,7 @@ from pfc.sim.engine import METRIC_KEYS, Simulation, compiled_controller, run
 from pfc.sim.geometry import footprint_hits
 from pfc.sim.world import FOOTPRINT, WorldError, load_world
 
-from conftest import ROOT, run_pfc, write
+from conftest import MINI, ROOT, run_pfc, write
 
 WORLDS = sorted((ROOT / "specs" / "worlds").glob("*.yaml"))
 
@@ -348,3 +348,27 @@ def test_the_metrics_say_how_the_run_ended(package):
     metrics, _ = run(package, world, seed=0, max_time=5)
     assert metrics["outcome"] == "timeout" and not metrics["reached_goal"]
     assert metrics["blocked_ticks"] == 0 and set(METRIC_KEYS) <= set(metrics)
+
+
+def test_the_package_cache_keeps_the_packages_used_last(tmp_path, monkeypatch):
+    """Every spec compiled for a run stays in the cache until it is among the least recently
+    used: a long tune compiles one per candidate."""
+    import os
+    import time
+
+    from pfc.sim import engine
+
+    monkeypatch.setattr(engine, "CACHED_PACKAGES", 2)
+    cache = tmp_path / "cache"
+
+    def compiled(go):
+        loaded = load(write(tmp_path, MINI.replace("const GO = 6", f"const GO = {go}"), f"go{go}.pf"))
+        time.sleep(0.01)                   # mtimes apart
+        return compiled_controller(loaded.spec, loaded.sources, str(cache)).__name__
+
+    a, b = compiled(1), compiled(2)
+    assert sorted(os.listdir(cache)) == sorted([".lock", a, b])
+    assert compiled(1) == a                 # used again: now the most recent
+    c = compiled(3)
+    assert sorted(os.listdir(cache)) == sorted([".lock", a, c])
+    assert len({a, b, c}) == 3

@@ -32,6 +32,7 @@ from .world import World
 
 MARGIN = 20.0      # cm the robot may move before the nearby walls are looked up again
 WEDGED_S = 5.0     # blocked in every tick for this long: the robot is wedged and the run ends
+CACHED_PACKAGES = 256   # compiled specs kept in the cache, about 180 kB each: a tune makes one a candidate
 METRIC_KEYS = ("reached_goal", "time_s", "ticks", "collisions", "path_length_cm", "min_clearance_cm",
                "reversals", "final_mode", "seed", "arbiter", "blocked_ticks", "outcome")
 OUTCOMES = ("goal", "wedged", "timeout")
@@ -68,16 +69,30 @@ def compiled_controller(spec, sources, cache_dir: str | None = None):
     name = f"pfc_sim_{digest}"
     root = cache_dir or os.path.join(tempfile.gettempdir(), "pfc-sim-packages")
     folder = os.path.join(root, name)
-    if not os.path.isdir(folder):
+    if os.path.isdir(folder):
+        os.utime(folder)                  # used now: the last the cache would drop
+    else:
         import fcntl
         os.makedirs(root, exist_ok=True)
         with open(os.path.join(root, ".lock"), "a") as lock:   # parallel runs compile the same spec
             fcntl.flock(lock, fcntl.LOCK_EX)
             if not os.path.isdir(folder):
                 write_package(files, folder)
+                _drop_least_used(root, CACHED_PACKAGES)
     if root not in sys.path:
         sys.path.insert(0, root)
     return importlib.import_module(name)
+
+
+def _drop_least_used(root: str, keep: int):
+    """Remove all but the `keep` most recently used packages of the cache (the caller holds its lock)."""
+    import shutil
+    names = [n for n in os.listdir(root) if n.startswith("pfc_sim_")]
+    if len(names) <= keep:
+        return
+    names.sort(key=lambda n: os.stat(os.path.join(root, n)).st_mtime_ns)
+    for n in names[:len(names) - keep]:
+        shutil.rmtree(os.path.join(root, n), ignore_errors=True)
 
 
 def footprint_of(tables) -> tuple[float, float]:
