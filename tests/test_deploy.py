@@ -301,6 +301,7 @@ def rewrite_manifest(package, **changes):
     ("spec_sha256", "", "`spec_sha256` is not a SHA-256 in hex"),
     ("files", {"../../pw": "0" * 64}, "'../../pw' is not a file name of a package"),
     ("files", {"-oProxyCommand=x": "0" * 64}, "is not a file name of a package"),
+    ("files", {"../" + "x" * 100: "0" * 64}, f"{'../' + 'x' * 57!r} is not a file name of a package"),   # cut at 60
     ("files", {"tables.py": "../x"}, "the hash of tables.py is not a SHA-256 in hex"),
 ])
 def test_a_manifest_field_that_would_become_a_path_outside_the_target_is_refused(package, tmp_path, field, value,
@@ -477,3 +478,20 @@ def test_the_dry_run_plan_names_exactly_the_files_added_removed_and_changed():
                      "  remove notes.txt", "  change step.py", "  add tables.py"]
     assert plan("quadruped", manifest, {"version": "quadruped-old", "files": manifest["files"]}) == \
         [f"replace quadruped-old with {version_id('quadruped', manifest)}"]
+
+
+def test_an_ssh_that_dies_by_a_signal_fails_the_deploy_at_once(package, tmp_path):
+    """ssh killed by a signal returns a negative code: that is a failure, not a success, and
+    nothing is copied after it."""
+    from conftest import pfc_command
+
+    fake = tmp_path / "bin"
+    fake.mkdir()
+    for tool in ("ssh", "scp"):
+        (fake / tool).write_text(f"#!/bin/sh\necho {tool} >> {tmp_path / 'calls'}\nkill -9 $$\n")
+        (fake / tool).chmod(0o755)
+    env = dict(os.environ, PATH=f"{fake}{os.pathsep}{os.environ['PATH']}")
+    r = subprocess.run(pfc_command() + ["deploy", str(package), "--to", "robot@127.0.0.1:/srv/pfc"], env=env,
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 1 and "ssh robot@127.0.0.1 failed (-9)" in r.stderr, r.stderr
+    assert (tmp_path / "calls").read_text().split() == ["ssh", "ssh"]     # the probe, then the failed mkdir
