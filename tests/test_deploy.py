@@ -473,25 +473,27 @@ def test_the_dry_run_plan_names_exactly_the_files_added_removed_and_changed():
     manifest = json.loads((ROOT / "generated" / "quadruped" / "manifest.json").read_text())
     live = dict(manifest["files"], **{"step.py": "0" * 64, "notes.txt": "1" * 64})
     del live["tables.py"]
-    lines = plan("quadruped", manifest, {"version": "quadruped-old", "files": live})
-    assert lines == [f"replace quadruped-old with {version_id('quadruped', manifest)}",
-                     "  remove notes.txt", "  change step.py", "  add tables.py"]
-    assert plan("quadruped", manifest, {"version": "quadruped-old", "files": manifest["files"]}) == \
-        [f"replace quadruped-old with {version_id('quadruped', manifest)}"]
+    vid = version_id("quadruped", manifest)
+    for old in ("quadruped-000000000000", "quadruped-ffffffffffff"):      # live ids before and after it
+        lines = plan("quadruped", manifest, {"version": old, "files": live})
+        assert lines == [f"replace {old} with {vid}", "  remove notes.txt", "  change step.py", "  add tables.py"]
+        assert plan("quadruped", manifest, {"version": old, "files": manifest["files"]}) == [f"replace {old} with {vid}"]
+    assert plan("quadruped", manifest, {"version": vid, "files": {}}) == [f"{vid} is already current: nothing to do"]
 
 
-def test_an_ssh_that_dies_by_a_signal_fails_the_deploy_at_once(package, tmp_path):
-    """ssh killed by a signal returns a negative code: that is a failure, not a success, and
-    nothing is copied after it."""
+@pytest.mark.parametrize("how, code", [("kill -9 $$", -9), ("exit 255", 255)])
+def test_an_ssh_that_fails_or_dies_by_a_signal_fails_the_deploy_at_once(package, tmp_path, how, code):
+    """ssh's own failure (255) and ssh killed by a signal (a negative code) are failures, and
+    nothing is copied after them."""
     from conftest import pfc_command
 
     fake = tmp_path / "bin"
     fake.mkdir()
     for tool in ("ssh", "scp"):
-        (fake / tool).write_text(f"#!/bin/sh\necho {tool} >> {tmp_path / 'calls'}\nkill -9 $$\n")
+        (fake / tool).write_text(f"#!/bin/sh\necho {tool} >> {tmp_path / 'calls'}\n{how}\n")
         (fake / tool).chmod(0o755)
     env = dict(os.environ, PATH=f"{fake}{os.pathsep}{os.environ['PATH']}")
     r = subprocess.run(pfc_command() + ["deploy", str(package), "--to", "robot@127.0.0.1:/srv/pfc"], env=env,
                        capture_output=True, text=True, timeout=60)
-    assert r.returncode == 1 and "ssh robot@127.0.0.1 failed (-9)" in r.stderr, r.stderr
+    assert r.returncode == 1 and f"ssh robot@127.0.0.1 failed ({code})" in r.stderr, r.stderr
     assert (tmp_path / "calls").read_text().split() == ["ssh", "ssh"]     # the probe, then the failed mkdir
