@@ -169,11 +169,33 @@ def test_a_frame_longer_than_160_bytes_is_rejected_even_when_it_arrives_in_one_r
     long = "S,1," + "9" * 400
     r = FrameReader()
     assert r.feed(frame_bytes(long) + frame_bytes("S,2,5")) == [("S", 2, ["5"])]
-    assert r.counters.malformed == 1 and r.counters.frames == 1
-    # exactly 160 bytes from `$` to the line end passes, 161 does not
+    # the whole long frame is dropped, to its line end: none of it is left to count as noise
+    assert (r.counters.malformed, r.counters.frames, r.counters.noise_bytes) == (1, 1, 0)
+    # exactly 160 bytes from `$` to the line end passes, 161 and 162 do not
     body = "S,3," + "1" * (160 - len("$S,3,*XXXX\r\n"))
     assert len(frame_bytes(body)) == 160 and FrameReader().feed(frame_bytes(body)) != []
-    assert FrameReader().feed(frame_bytes(body + "1")) == []
+    assert FrameReader().feed(frame_bytes(body + "1")) == [] and FrameReader().feed(frame_bytes(body + "11")) == []
+
+
+def test_an_unended_frame_is_dropped_as_soon_as_it_passes_160_bytes():
+    """The buffer never holds more than a frame: noise with no line end is not kept waiting."""
+    r = FrameReader()
+    assert r.feed(b"$" + b"x" * 300) == [] and r.counters.malformed == 1 and len(r.buffer) == 0
+    assert r.feed(frame_bytes("S,1,5")) == [("S", 1, ["5"])]
+
+
+def test_a_frame_cut_short_by_a_new_one_is_counted_at_once_even_before_a_line_end():
+    """`$S,1` then a new `$`: the first is malformed now, and the second, growing past 160 bytes
+    with no line end, is a second malformed frame."""
+    r = FrameReader()
+    assert r.feed(b"$S,1$" + b"x" * 20) == [] and r.counters.malformed == 1
+    assert r.feed(b"x" * 200) == [] and r.counters.malformed == 2 and r.counters.noise_bytes == 0
+
+
+def test_the_protocol_version_is_the_documents():
+    from pfc.runtime import protocol
+
+    assert DOC.splitlines()[0] == f"# pfc wire protocol, version {protocol.VERSION}"
 
 
 @pytest.mark.parametrize("crc", ["29b1", "29B", "29B11", "+9B1", "29 1"])
@@ -259,10 +281,11 @@ def test_a_compass_value_one_past_its_sectors_is_refused_whatever_the_float_roun
         calibrate(profile, TABLES, GOOD[:8] + ["39"] + GOOD[9:])
 
 
-@pytest.mark.parametrize("body", ["X,1,5", "SS,1,5", "S,123456,5", "S,65536,5", "S,,5", "S, 1,5", "S,1,\t5",
-                                  "S,1,5\x7f"])
+@pytest.mark.parametrize("body", ["X,1,5", "SS,1,5", "S,123456,5", "S,000001,5", "S,65536,5", "S,,5", "S, 1,5",
+                                  "S,1,\t5", "S,1,5\x7f"])
 def test_a_frame_outside_the_documented_layout_is_malformed(body):
     """Type S, C or A; a sequence number of 1 to 5 digits below 65536; printable ASCII fields."""
     r = FrameReader()
     assert r.feed(frame_bytes(body)) == [] and r.counters.malformed == 1
     assert r.feed(frame_bytes("S,65535,5")) == [("S", 65535, ["5"])]
+    assert r.feed(frame_bytes("S,00007,5")) == [("S", 7, ["5"])]          # five digits, leading zeros
