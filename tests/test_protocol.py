@@ -182,6 +182,10 @@ def test_an_unended_frame_is_dropped_as_soon_as_it_passes_160_bytes():
     r = FrameReader()
     assert r.feed(b"$" + b"x" * 300) == [] and r.counters.malformed == 1 and len(r.buffer) == 0
     assert r.feed(frame_bytes("S,1,5")) == [("S", 1, ["5"])]
+    # 159 bytes may still end as a frame of 160; 160 with no line end cannot
+    r = FrameReader()
+    assert r.feed(b"$" + b"x" * 158) == [] and r.counters.malformed == 0
+    assert r.feed(b"x") == [] and r.counters.malformed == 1 and len(r.buffer) == 0
 
 
 def test_a_frame_cut_short_by_a_new_one_is_counted_at_once_even_before_a_line_end():
@@ -204,7 +208,7 @@ def test_a_crc_must_be_four_upper_case_hex_digits(crc):
     body = "S,4,75"
     good = "%04X" % crc16(body.encode())
     assert r.feed(frame_bytes(body, good.lower() if crc == "29b1" else crc)) == []
-    assert r.counters.malformed + r.counters.bad_crc == 1
+    assert (r.counters.malformed, r.counters.bad_crc) == (1, 0)       # not a CRC at all, so not a wrong one
 
 
 @pytest.mark.parametrize("field", [" 75", "75 ", "1_0_0", "+5", "0x10", "", "-", "1234567890", "٣", "7.5", "--1"])
@@ -289,3 +293,4 @@ def test_a_frame_outside_the_documented_layout_is_malformed(body):
     assert r.feed(frame_bytes(body)) == [] and r.counters.malformed == 1
     assert r.feed(frame_bytes("S,65535,5")) == [("S", 65535, ["5"])]
     assert r.feed(frame_bytes("S,00007,5")) == [("S", 7, ["5"])]          # five digits, leading zeros
+    assert r.feed(frame_bytes("A,8, ~")) == [("A", 8, [" ~"])]              # printable ASCII: space to tilde

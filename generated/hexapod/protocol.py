@@ -79,7 +79,7 @@ class FrameReader:
                 del self.buffer[:again]
                 continue
             if end == -1:
-                if len(self.buffer) > MAX_FRAME:
+                if len(self.buffer) >= MAX_FRAME:         # no room left for the line end
                     self.counters.malformed += 1
                     self.buffer.clear()
                 return out
