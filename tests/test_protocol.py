@@ -285,8 +285,8 @@ def test_a_compass_value_one_past_its_sectors_is_refused_whatever_the_float_roun
         calibrate(profile, TABLES, GOOD[:8] + ["39"] + GOOD[9:])
 
 
-@pytest.mark.parametrize("body", ["X,1,5", "SS,1,5", "S,123456,5", "S,000001,5", "S,65536,5", "S,,5", "S, 1,5",
-                                  "S,1,\t5", "S,1,5\x7f"])
+@pytest.mark.parametrize("body", ["X,1,5", "SS,1,5", "S,123456,5", "S,000001,5", "S,65536,5", "S,99999,5", "S,,5",
+                                  "S, 1,5", "S,1,\t5", "S,1,5\x7f"])
 def test_a_frame_outside_the_documented_layout_is_malformed(body):
     """Type S, C or A; a sequence number of 1 to 5 digits below 65536; printable ASCII fields."""
     r = FrameReader()
@@ -294,3 +294,31 @@ def test_a_frame_outside_the_documented_layout_is_malformed(body):
     assert r.feed(frame_bytes("S,65535,5")) == [("S", 65535, ["5"])]
     assert r.feed(frame_bytes("S,00007,5")) == [("S", 7, ["5"])]          # five digits, leading zeros
     assert r.feed(frame_bytes("A,8, ~")) == [("A", 8, [" ~"])]              # printable ASCII: space to tilde
+
+
+def test_a_repeated_sequence_number_is_a_duplicate_however_large():
+    r = FrameReader()
+    frames = [frame_bytes("S,40000,5"), frame_bytes("S,40000,5"), frame_bytes("C,40000,5"), frame_bytes("S,40001,5")]
+    assert r.feed(b"".join(frames)) == [("S", 40000, ["5"]), ("C", 40000, ["5"]), ("S", 40001, ["5"])]
+    assert r.counters.duplicates == 1
+
+
+@pytest.mark.parametrize("field, seen", [
+    ("-", None), ("W3", {"beam": "wide", "id": 3}), ("S12", {"beam": "short", "id": 12}),
+    ("W" + "9" * 10, {"beam": "wide", "id": 9_999_999_999}),                 # 11 characters: the longest
+    ("S12+W3", [{"beam": "short", "id": 12}, {"beam": "wide", "id": 3}]),
+])
+def test_a_receiver_field_reads_as_the_document_says(field, seen):
+    from pfc.runtime.protocol import receiver_field
+
+    assert parse_receiver(field) == seen
+    pairs = None if seen is None else [(x["beam"], x["id"]) for x in (seen if isinstance(seen, list) else [seen])]
+    # and back, with beam names made at run time (as read from a file), not literals
+    made = None if pairs is None else [("".join(beam), n) for beam, n in pairs]
+    assert receiver_field(made[0] if made and len(made) == 1 else made) == field
+
+
+@pytest.mark.parametrize("field", ["", "W", "X3", "W-1", "W" + "9" * 11, "W3+", "w3", "W3+-"])
+def test_a_malformed_receiver_field_is_refused(field):
+    with pytest.raises(ValueError, match="bad receiver field"):
+        parse_receiver(field)
