@@ -286,7 +286,7 @@ def test_a_compass_value_one_past_its_sectors_is_refused_whatever_the_float_roun
 
 
 @pytest.mark.parametrize("body", ["X,1,5", "SS,1,5", "S,123456,5", "S,000001,5", "S,65536,5", "S,99999,5", "S,,5",
-                                  "S, 1,5", "S,1,\t5", "S,1,5\x7f"])
+                                  "S, 1,5", "S,1,\t5", "S,1,5\x7f", "S", ""])
 def test_a_frame_outside_the_documented_layout_is_malformed(body):
     """Type S, C or A; a sequence number of 1 to 5 digits below 65536; printable ASCII fields."""
     r = FrameReader()
@@ -294,6 +294,7 @@ def test_a_frame_outside_the_documented_layout_is_malformed(body):
     assert r.feed(frame_bytes("S,65535,5")) == [("S", 65535, ["5"])]
     assert r.feed(frame_bytes("S,00007,5")) == [("S", 7, ["5"])]          # five digits, leading zeros
     assert r.feed(frame_bytes("A,8, ~")) == [("A", 8, [" ~"])]              # printable ASCII: space to tilde
+    assert r.feed(frame_bytes("A,9")) == [("A", 9, [])]                      # no fields at all
 
 
 def test_a_repeated_sequence_number_is_a_duplicate_however_large():
@@ -322,3 +323,8 @@ def test_a_receiver_field_reads_as_the_document_says(field, seen):
 def test_a_malformed_receiver_field_is_refused(field):
     with pytest.raises(ValueError, match="bad receiver field"):
         parse_receiver(field)
+
+
+def test_a_lone_dollar_before_a_frame_costs_only_itself():
+    r = FrameReader()
+    assert r.feed(b"$" + frame_bytes("S,1,5")) == [("S", 1, ["5"])] and r.counters.malformed == 1
