@@ -41,13 +41,15 @@ def test_check_claims_nothing_a_warning_contradicts_and_counts_in_words(tmp_path
     assert r.returncode == 1 and f"{path}: 0 errors, 1 warning" in r.stderr
 
 
-def too_big_to_check(text=MINI, n=14):
+def too_big_to_check():
     """MINI with 14 distance elements, each told apart at near and at far: 3**14 joint levels in
     each of two states, over verify.MAX_READINGS."""
-    angles = " ".join(str(a) for a in (90, 75, 60, 45, 30, 15, 5, 0, -5, -15, -30, -45, -60, -90))
-    guards = " ".join(["L"] * 6 + ["F"] * 3 + ["R"] * 5)
-    for old, new in [("distance[3]", f"distance[{n}]"),
-                     ("    at     90  0 -90\n    guards  L  F   R\n", f"    at {angles}\n    guards {guards}\n"),
+    angles = (90, 75, 60, 45, 30, 15, 5, 0, -5, -15, -30, -45, -60, -90)
+    guards = ["L"] * 6 + ["F"] * 3 + ["R"] * 5
+    text = MINI
+    for old, new in [("distance[3]", f"distance[{len(angles)}]"),
+                     ("    at     90  0 -90\n    guards  L  F   R\n",
+                      f"    at {' '.join(map(str, angles))}\n    guards {' '.join(guards)}\n"),
                      ("-> Blocked when dist[1] <= near", "-> Blocked when any dist <= near"),
                      ("-> Clear when dist[1] >= far", "-> Clear when all dist >= far")]:
         assert old in text, old
