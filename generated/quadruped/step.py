@@ -211,7 +211,7 @@ class Controller(ControllerState):
         super().__init__(mission, arbiter)
         r = self.route
         # the bearing and the landmark of each leg, looked up once
-        self._bearings = tuple(self.bearings.get(f"{r[i]}-{r[i + 1]}") for i in range(len(r) - 1)) or (None,)
+        self._bearings = tuple(self.bearing_of(i) for i in range(len(r) - 1)) or (None,)
         self._targets = tuple(self.leg_target(i) for i in range(max(len(r) - 1, 1)))
         self._potential = self.arbiter == "potential"
         self.states = (0, 0, 0)

@@ -111,10 +111,13 @@ class ControllerState:
         return r[leg + 1] if len(r) > 1 else r[0]
 
     def leg_bearing(self):
+        """The bearing the compass steers by now: the current leg's, None once complete."""
+        return None if self.complete else self.bearing_of(self.leg)
+
+    def bearing_of(self, leg: int):
+        """The mission's bearing for leg number `leg`, or None (no such leg, or none given)."""
         r = self.route
-        if len(r) < 2 or self.complete:
-            return None
-        return self.bearings.get(f"{r[self.leg]}-{r[self.leg + 1]}")
+        return self.bearings.get(f"{r[leg]}-{r[leg + 1]}") if leg + 1 < len(r) else None
 
     def advance(self, events, goal_event: str) -> None:
         """A goal event at the leg's landmark ends the leg (`leg`), or the mission (`complete`)."""
