@@ -196,6 +196,42 @@ def test_bad_readings_raise_before_any_state_changes(bad, message):
     assert ctl.tick == 0 and ctl.step(reading()).tick == 1
 
 
+@pytest.mark.parametrize("heading", [10 ** 9, -10 ** 9, 10 ** 9 + 1, -10 ** 9 - 1])
+def test_a_compass_reading_of_a_billion_degrees_either_way_is_refused(heading):
+    """No robot's bearing is that large (tick.LARGEST): an integer at the bound is refused on
+    both sides, as a float there would be."""
+    with pytest.raises(ValueError) as e:
+        Controller(MISSION).step(reading(heading=heading))
+    assert str(e.value) == f"`heading` must be a compass bearing in degrees, not {heading}"
+    assert Controller(MISSION).step(reading(heading=10 ** 9 - 1)).tick == 1
+
+
+@pytest.mark.parametrize("length", [39, 40, 41, 60])
+def test_a_bad_reading_is_shown_whole_up_to_40_characters_then_cut_to_37_and_dots(length):
+    value = "x" * (length - 2)                 # its repr has quotes: `length` characters
+    with pytest.raises(ValueError) as e:
+        Controller(MISSION).step(reading(heading=value))
+    shown = repr(value) if length <= 40 else repr(value)[:37] + "..."
+    assert str(e.value) == f"`heading` must be a compass bearing in degrees, not {shown}"
+
+
+def test_a_frame_made_by_another_mapping_type_reads_as_the_same_frame_in_a_dict():
+    """A frame in an OrderedDict (what some decoders give) takes tick.receiver's long way: a
+    frame of another landmark reads as nothing, whether its ID is above or below the leg's,
+    and the leg's landmark reads as it does from a plain dict."""
+    from collections import OrderedDict
+
+    def decided(frame):
+        d = Controller(MISSION).step(reading(ir=[None, None, None, frame, None, None, None]))
+        return d.to_dict()
+    nothing = decided(None)
+    for beam in ("wide", "short"):
+        for other in (1, 3, 9):                # the first leg heads for landmark 2
+            assert decided(OrderedDict(beam=beam, id=other)) == nothing, (beam, other)
+        mine = decided(OrderedDict(beam=beam, id=2))
+        assert mine == decided({"beam": beam, "id": 2}) and mine != nothing, beam
+
+
 # ---------------------------------------------------------------- differential test
 
 def random_sequence(rnd: random.Random) -> dict:
