@@ -363,3 +363,12 @@ def test_every_stride_difference_has_its_class_and_the_extremes_decide(name):
         d = controller.step(readings)
         assert d.behavior in t.COMMANDS or d.behavior == "Stop"
         assert all(lo <= s <= hi for s in d.strides), (strides, d.strides)
+
+
+def test_the_levels_a_trace_carries_are_each_distance_sensors_and_no_other_sensors():
+    """A trace or a log names each distance sensor's thresholds and level names (what the
+    viewer shows a reading as), read from the compiled tables; the compass and the receivers
+    have none. The oracle is the spec's own line: `levels { danger < 15, near < 30, mid < 50, far }`."""
+    import paper_before.tables as tables
+    from paper_before.tick import distance_levels
+    assert distance_levels(tables) == {"dist": {"thresholds": [15, 30, 50], "names": ["danger", "near", "mid", "far"]}}
