@@ -307,3 +307,44 @@ def test_a_symlinked_output_folder_is_written_through(tmp_path):
     assert _whole_package(real)["spec"] == "b.pf"          # the folder behind the link holds the new one
     assert not [p for p in os.listdir(tmp_path) if p.startswith(".")]
     assert not [p for p in os.listdir(real.parent) if p.startswith(".")]
+
+
+def test_the_templates_render_alike_with_their_cache_cold_warm_and_unwritable(tmp_path, monkeypatch):
+    """jinja2 keeps the compiled templates in a folder of the user's own (`_QuietCache`); the
+    text rendered is the same whatever the cache holds, and a cache that cannot be written
+    (a full disk) or made (no safe temp folder) costs nothing but time."""
+    import errno
+
+    import jinja2
+
+    from pfc import codegen
+
+    loaded = load(str(ROOT / "specs" / "quadruped.pf"))
+    environment = codegen._environment.__wrapped__      # a new one each time, past the lru_cache
+
+    def rendered(cache):
+        env = environment()
+        env.bytecode_cache = cache
+        return render_with(env)
+
+    def render_with(env):
+        monkeypatch.setattr(codegen, "_environment", lambda: env)
+        return render(loaded.spec, loaded.sources, "quadruped")
+
+    plain = rendered(None)
+    folder = tmp_path / "cache"
+    folder.mkdir()
+    cold = rendered(codegen._QuietCache(str(folder)))
+    assert any(folder.iterdir()), "nothing was cached"
+    warm = rendered(codegen._QuietCache(str(folder)))
+    assert plain == cold == warm
+
+    def full(self, bucket):
+        raise OSError(errno.ENOSPC, "No space left on device")
+    monkeypatch.setattr(jinja2.FileSystemBytecodeCache, "dump_bytecode", full)
+    assert rendered(codegen._QuietCache(str(tmp_path / "empty"))) == plain
+
+    def unsafe(self):
+        raise RuntimeError("Cannot determine safe temp directory.")
+    monkeypatch.setattr(jinja2.FileSystemBytecodeCache, "_get_default_cache_dir", unsafe)
+    assert codegen._template_cache() is None

@@ -9,7 +9,7 @@ level indices (`lv[sensor][element]`, levels numbered near to far, none/wide/sho
 0/1/2), `S[module]` is a module's state index, and every look-up is a table.
 """
 
-from .pf import combine
+from .pf import combine_table
 
 ROBOT = 'hexapod'
 PERIOD_MS = 500
@@ -205,85 +205,88 @@ def _g25(lv, S):
 # ---------------------------------------------------------------- vectors, one function per state
 # ctx: (compass peak direction or None, then per landmark sensor (direction, id) or None)
 
+# x ⊕ y as PLUS[x][y] (pf.combine, eq. 1) for the rules below: x a potential, y a rule's value
+PLUS = combine_table(-10, 10, -5, 10)
+
 def _v0_0(lv, ctx):   # Avoid.Cruise, hexapod.pf:94
     v = [6, 3, 1, -10, -10, -10, 1, 3]
     if (lv[1][1] <= 2 and lv[1][5] > 2):
-        x = combine(v[1], 4)
+        x = PLUS[v[1]][4]
         v[1] = x if x <= HI else HI   # only a rule can leave the range
     if (lv[1][5] <= 2 and lv[1][1] > 2):
-        x = combine(v[7], 4)
+        x = PLUS[v[7]][4]
         v[7] = x if x <= HI else HI   # only a rule can leave the range
     if (lv[1][1] <= 2 and lv[1][5] > 2):
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if (lv[1][5] <= 2 and lv[1][1] > 2):
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][2] <= 2 or lv[1][3] <= 2 or lv[1][4] <= 2:
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][2] <= 2 or lv[1][3] <= 2 or lv[1][4] <= 2 or lv[1][5] <= 2:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][5] <= 2:
-        x = combine(v[2], -5)
+        x = PLUS[v[2]][-5]
         v[2] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][1] <= 2:
-        x = combine(v[6], -5)
+        x = PLUS[v[6]][-5]
         v[6] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][1] <= 2 or lv[1][2] <= 2 or lv[1][3] <= 2 or lv[1][4] <= 2:
-        x = combine(v[7], -5)
+        x = PLUS[v[7]][-5]
         v[7] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[2], -5)
+        x = PLUS[v[2]][-5]
         v[2] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[3], -5)
+        x = PLUS[v[3]][-5]
         v[3] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[5], -5)
+        x = PLUS[v[5]][-5]
         v[5] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[6], -5)
+        x = PLUS[v[6]][-5]
         v[6] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[7], -5)
+        x = PLUS[v[7]][-5]
         v[7] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0:
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][6] <= 0:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][1] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][5] <= 0 or lv[1][6] <= 0:
-        x = combine(v[2], -5)
+        x = PLUS[v[2]][-5]
         v[2] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][1] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][5] <= 0 or lv[1][6] <= 0:
-        x = combine(v[3], -5)
+        x = PLUS[v[3]][-5]
         v[3] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][1] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][5] <= 0 or lv[1][6] <= 0:
-        x = combine(v[5], -5)
+        x = PLUS[v[5]][-5]
         v[5] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][1] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][5] <= 0 or lv[1][6] <= 0:
-        x = combine(v[6], -5)
+        x = PLUS[v[6]][-5]
         v[6] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][6] <= 0:
-        x = combine(v[7], -5)
+        x = PLUS[v[7]][-5]
         v[7] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][6] <= 1:
-        x = combine(v[4], -5)
+        x = PLUS[v[4]][-5]
         v[4] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 1:
-        x = combine(v[4], -5)
+        x = PLUS[v[4]][-5]
         v[4] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][7] <= 2:
-        x = combine(v[4], -5)
+        x = PLUS[v[4]][-5]
         v[4] = x if x >= LO else LO   # only a rule can leave the range
     return tuple(v)
 
@@ -291,70 +294,70 @@ def _v0_0(lv, ctx):   # Avoid.Cruise, hexapod.pf:94
 def _v0_1(lv, ctx):   # Avoid.BackLeft, hexapod.pf:114
     v = [-5, -5, -5, -5, 5, -5, -5, -5]
     if lv[1][2] <= 2 or lv[1][3] <= 2 or lv[1][4] <= 2:
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][2] <= 2 or lv[1][3] <= 2 or lv[1][4] <= 2 or lv[1][5] <= 2:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][5] <= 2:
-        x = combine(v[2], -5)
+        x = PLUS[v[2]][-5]
         v[2] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][1] <= 2:
-        x = combine(v[6], -5)
+        x = PLUS[v[6]][-5]
         v[6] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][1] <= 2 or lv[1][2] <= 2 or lv[1][3] <= 2 or lv[1][4] <= 2:
-        x = combine(v[7], -5)
+        x = PLUS[v[7]][-5]
         v[7] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[2], -5)
+        x = PLUS[v[2]][-5]
         v[2] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[3], -5)
+        x = PLUS[v[3]][-5]
         v[3] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[5], -5)
+        x = PLUS[v[5]][-5]
         v[5] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[6], -5)
+        x = PLUS[v[6]][-5]
         v[6] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[7], -5)
+        x = PLUS[v[7]][-5]
         v[7] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0:
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][6] <= 0:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][1] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][5] <= 0 or lv[1][6] <= 0:
-        x = combine(v[2], -5)
+        x = PLUS[v[2]][-5]
         v[2] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][1] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][5] <= 0 or lv[1][6] <= 0:
-        x = combine(v[3], -5)
+        x = PLUS[v[3]][-5]
         v[3] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][1] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][5] <= 0 or lv[1][6] <= 0:
-        x = combine(v[5], -5)
+        x = PLUS[v[5]][-5]
         v[5] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][1] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][5] <= 0 or lv[1][6] <= 0:
-        x = combine(v[6], -5)
+        x = PLUS[v[6]][-5]
         v[6] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][6] <= 0:
-        x = combine(v[7], -5)
+        x = PLUS[v[7]][-5]
         v[7] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][6] <= 1:
-        x = combine(v[4], -5)
+        x = PLUS[v[4]][-5]
         v[4] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 1:
-        x = combine(v[4], -5)
+        x = PLUS[v[4]][-5]
         v[4] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][7] <= 2:
-        x = combine(v[4], -5)
+        x = PLUS[v[4]][-5]
         v[4] = x if x >= LO else LO   # only a rule can leave the range
     return tuple(v)
 
@@ -362,70 +365,70 @@ def _v0_1(lv, ctx):   # Avoid.BackLeft, hexapod.pf:114
 def _v0_2(lv, ctx):   # Avoid.BackRight, hexapod.pf:119
     v = [-5, -5, -5, -5, 5, -5, -5, -5]
     if lv[1][2] <= 2 or lv[1][3] <= 2 or lv[1][4] <= 2:
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][2] <= 2 or lv[1][3] <= 2 or lv[1][4] <= 2 or lv[1][5] <= 2:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][5] <= 2:
-        x = combine(v[2], -5)
+        x = PLUS[v[2]][-5]
         v[2] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][1] <= 2:
-        x = combine(v[6], -5)
+        x = PLUS[v[6]][-5]
         v[6] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][1] <= 2 or lv[1][2] <= 2 or lv[1][3] <= 2 or lv[1][4] <= 2:
-        x = combine(v[7], -5)
+        x = PLUS[v[7]][-5]
         v[7] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[2], -5)
+        x = PLUS[v[2]][-5]
         v[2] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[3], -5)
+        x = PLUS[v[3]][-5]
         v[3] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[5], -5)
+        x = PLUS[v[5]][-5]
         v[5] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[6], -5)
+        x = PLUS[v[6]][-5]
         v[6] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[7], -5)
+        x = PLUS[v[7]][-5]
         v[7] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0:
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][6] <= 0:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][1] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][5] <= 0 or lv[1][6] <= 0:
-        x = combine(v[2], -5)
+        x = PLUS[v[2]][-5]
         v[2] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][1] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][5] <= 0 or lv[1][6] <= 0:
-        x = combine(v[3], -5)
+        x = PLUS[v[3]][-5]
         v[3] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][1] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][5] <= 0 or lv[1][6] <= 0:
-        x = combine(v[5], -5)
+        x = PLUS[v[5]][-5]
         v[5] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][1] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][5] <= 0 or lv[1][6] <= 0:
-        x = combine(v[6], -5)
+        x = PLUS[v[6]][-5]
         v[6] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][6] <= 0:
-        x = combine(v[7], -5)
+        x = PLUS[v[7]][-5]
         v[7] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][6] <= 1:
-        x = combine(v[4], -5)
+        x = PLUS[v[4]][-5]
         v[4] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 1:
-        x = combine(v[4], -5)
+        x = PLUS[v[4]][-5]
         v[4] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][7] <= 2:
-        x = combine(v[4], -5)
+        x = PLUS[v[4]][-5]
         v[4] = x if x >= LO else LO   # only a rule can leave the range
     return tuple(v)
 
@@ -433,70 +436,70 @@ def _v0_2(lv, ctx):   # Avoid.BackRight, hexapod.pf:119
 def _v0_3(lv, ctx):   # Avoid.TurnLeft, hexapod.pf:128
     v = [-5, 0, 6, 8, -10, -5, -5, -5]
     if lv[1][2] <= 2 or lv[1][3] <= 2 or lv[1][4] <= 2:
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][2] <= 2 or lv[1][3] <= 2 or lv[1][4] <= 2 or lv[1][5] <= 2:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][5] <= 2:
-        x = combine(v[2], -5)
+        x = PLUS[v[2]][-5]
         v[2] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][1] <= 2:
-        x = combine(v[6], -5)
+        x = PLUS[v[6]][-5]
         v[6] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][1] <= 2 or lv[1][2] <= 2 or lv[1][3] <= 2 or lv[1][4] <= 2:
-        x = combine(v[7], -5)
+        x = PLUS[v[7]][-5]
         v[7] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[2], -5)
+        x = PLUS[v[2]][-5]
         v[2] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[3], -5)
+        x = PLUS[v[3]][-5]
         v[3] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[5], -5)
+        x = PLUS[v[5]][-5]
         v[5] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[6], -5)
+        x = PLUS[v[6]][-5]
         v[6] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[7], -5)
+        x = PLUS[v[7]][-5]
         v[7] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0:
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][6] <= 0:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][1] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][5] <= 0 or lv[1][6] <= 0:
-        x = combine(v[2], -5)
+        x = PLUS[v[2]][-5]
         v[2] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][1] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][5] <= 0 or lv[1][6] <= 0:
-        x = combine(v[3], -5)
+        x = PLUS[v[3]][-5]
         v[3] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][1] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][5] <= 0 or lv[1][6] <= 0:
-        x = combine(v[5], -5)
+        x = PLUS[v[5]][-5]
         v[5] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][1] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][5] <= 0 or lv[1][6] <= 0:
-        x = combine(v[6], -5)
+        x = PLUS[v[6]][-5]
         v[6] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][6] <= 0:
-        x = combine(v[7], -5)
+        x = PLUS[v[7]][-5]
         v[7] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][6] <= 1:
-        x = combine(v[4], -5)
+        x = PLUS[v[4]][-5]
         v[4] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 1:
-        x = combine(v[4], -5)
+        x = PLUS[v[4]][-5]
         v[4] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][7] <= 2:
-        x = combine(v[4], -5)
+        x = PLUS[v[4]][-5]
         v[4] = x if x >= LO else LO   # only a rule can leave the range
     return tuple(v)
 
@@ -504,70 +507,70 @@ def _v0_3(lv, ctx):   # Avoid.TurnLeft, hexapod.pf:128
 def _v0_4(lv, ctx):   # Avoid.TurnRight, hexapod.pf:134
     v = [-5, -5, -5, -5, -10, 8, 6, 0]
     if lv[1][2] <= 2 or lv[1][3] <= 2 or lv[1][4] <= 2:
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][2] <= 2 or lv[1][3] <= 2 or lv[1][4] <= 2 or lv[1][5] <= 2:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][5] <= 2:
-        x = combine(v[2], -5)
+        x = PLUS[v[2]][-5]
         v[2] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][1] <= 2:
-        x = combine(v[6], -5)
+        x = PLUS[v[6]][-5]
         v[6] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][1] <= 2 or lv[1][2] <= 2 or lv[1][3] <= 2 or lv[1][4] <= 2:
-        x = combine(v[7], -5)
+        x = PLUS[v[7]][-5]
         v[7] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[2], -5)
+        x = PLUS[v[2]][-5]
         v[2] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[3], -5)
+        x = PLUS[v[3]][-5]
         v[3] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[5], -5)
+        x = PLUS[v[5]][-5]
         v[5] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[6], -5)
+        x = PLUS[v[6]][-5]
         v[6] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[7], -5)
+        x = PLUS[v[7]][-5]
         v[7] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0:
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][6] <= 0:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][1] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][5] <= 0 or lv[1][6] <= 0:
-        x = combine(v[2], -5)
+        x = PLUS[v[2]][-5]
         v[2] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][1] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][5] <= 0 or lv[1][6] <= 0:
-        x = combine(v[3], -5)
+        x = PLUS[v[3]][-5]
         v[3] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][1] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][5] <= 0 or lv[1][6] <= 0:
-        x = combine(v[5], -5)
+        x = PLUS[v[5]][-5]
         v[5] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][1] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][5] <= 0 or lv[1][6] <= 0:
-        x = combine(v[6], -5)
+        x = PLUS[v[6]][-5]
         v[6] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][6] <= 0:
-        x = combine(v[7], -5)
+        x = PLUS[v[7]][-5]
         v[7] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][6] <= 1:
-        x = combine(v[4], -5)
+        x = PLUS[v[4]][-5]
         v[4] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 1:
-        x = combine(v[4], -5)
+        x = PLUS[v[4]][-5]
         v[4] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][7] <= 2:
-        x = combine(v[4], -5)
+        x = PLUS[v[4]][-5]
         v[4] = x if x >= LO else LO   # only a rule can leave the range
     return tuple(v)
 
@@ -575,76 +578,76 @@ def _v0_4(lv, ctx):   # Avoid.TurnRight, hexapod.pf:134
 def _v0_5(lv, ctx):   # Avoid.WallR, hexapod.pf:144
     v = [6, 3, 1, -10, -10, -10, -5, -5]
     if lv[1][1] <= 2:
-        x = combine(v[1], 4)
+        x = PLUS[v[1]][4]
         v[1] = x if x <= HI else HI   # only a rule can leave the range
     if (lv[1][1] <= 2 and lv[1][5] > 2):
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][2] <= 2 or lv[1][3] <= 2 or lv[1][4] <= 2:
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][2] <= 2 or lv[1][3] <= 2 or lv[1][4] <= 2 or lv[1][5] <= 2:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][5] <= 2:
-        x = combine(v[2], -5)
+        x = PLUS[v[2]][-5]
         v[2] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][1] <= 2:
-        x = combine(v[6], -5)
+        x = PLUS[v[6]][-5]
         v[6] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][1] <= 2 or lv[1][2] <= 2 or lv[1][3] <= 2 or lv[1][4] <= 2:
-        x = combine(v[7], -5)
+        x = PLUS[v[7]][-5]
         v[7] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[2], -5)
+        x = PLUS[v[2]][-5]
         v[2] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[3], -5)
+        x = PLUS[v[3]][-5]
         v[3] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[5], -5)
+        x = PLUS[v[5]][-5]
         v[5] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[6], -5)
+        x = PLUS[v[6]][-5]
         v[6] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[7], -5)
+        x = PLUS[v[7]][-5]
         v[7] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0:
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][6] <= 0:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][1] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][5] <= 0 or lv[1][6] <= 0:
-        x = combine(v[2], -5)
+        x = PLUS[v[2]][-5]
         v[2] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][1] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][5] <= 0 or lv[1][6] <= 0:
-        x = combine(v[3], -5)
+        x = PLUS[v[3]][-5]
         v[3] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][1] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][5] <= 0 or lv[1][6] <= 0:
-        x = combine(v[5], -5)
+        x = PLUS[v[5]][-5]
         v[5] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][1] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][5] <= 0 or lv[1][6] <= 0:
-        x = combine(v[6], -5)
+        x = PLUS[v[6]][-5]
         v[6] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][6] <= 0:
-        x = combine(v[7], -5)
+        x = PLUS[v[7]][-5]
         v[7] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][6] <= 1:
-        x = combine(v[4], -5)
+        x = PLUS[v[4]][-5]
         v[4] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 1:
-        x = combine(v[4], -5)
+        x = PLUS[v[4]][-5]
         v[4] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][7] <= 2:
-        x = combine(v[4], -5)
+        x = PLUS[v[4]][-5]
         v[4] = x if x >= LO else LO   # only a rule can leave the range
     return tuple(v)
 
@@ -652,76 +655,76 @@ def _v0_5(lv, ctx):   # Avoid.WallR, hexapod.pf:144
 def _v0_6(lv, ctx):   # Avoid.WallL, hexapod.pf:151
     v = [6, -5, -5, -10, -10, -10, 1, 3]
     if lv[1][5] <= 2:
-        x = combine(v[7], 4)
+        x = PLUS[v[7]][4]
         v[7] = x if x <= HI else HI   # only a rule can leave the range
     if (lv[1][5] <= 2 and lv[1][1] > 2):
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][2] <= 2 or lv[1][3] <= 2 or lv[1][4] <= 2:
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][2] <= 2 or lv[1][3] <= 2 or lv[1][4] <= 2 or lv[1][5] <= 2:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][5] <= 2:
-        x = combine(v[2], -5)
+        x = PLUS[v[2]][-5]
         v[2] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][1] <= 2:
-        x = combine(v[6], -5)
+        x = PLUS[v[6]][-5]
         v[6] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][1] <= 2 or lv[1][2] <= 2 or lv[1][3] <= 2 or lv[1][4] <= 2:
-        x = combine(v[7], -5)
+        x = PLUS[v[7]][-5]
         v[7] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[2], -5)
+        x = PLUS[v[2]][-5]
         v[2] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[3], -5)
+        x = PLUS[v[3]][-5]
         v[3] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[5], -5)
+        x = PLUS[v[5]][-5]
         v[5] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[6], -5)
+        x = PLUS[v[6]][-5]
         v[6] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[7], -5)
+        x = PLUS[v[7]][-5]
         v[7] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0:
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][6] <= 0:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][1] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][5] <= 0 or lv[1][6] <= 0:
-        x = combine(v[2], -5)
+        x = PLUS[v[2]][-5]
         v[2] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][1] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][5] <= 0 or lv[1][6] <= 0:
-        x = combine(v[3], -5)
+        x = PLUS[v[3]][-5]
         v[3] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][1] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][5] <= 0 or lv[1][6] <= 0:
-        x = combine(v[5], -5)
+        x = PLUS[v[5]][-5]
         v[5] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][1] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][5] <= 0 or lv[1][6] <= 0:
-        x = combine(v[6], -5)
+        x = PLUS[v[6]][-5]
         v[6] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][6] <= 0:
-        x = combine(v[7], -5)
+        x = PLUS[v[7]][-5]
         v[7] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][6] <= 1:
-        x = combine(v[4], -5)
+        x = PLUS[v[4]][-5]
         v[4] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 1:
-        x = combine(v[4], -5)
+        x = PLUS[v[4]][-5]
         v[4] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][7] <= 2:
-        x = combine(v[4], -5)
+        x = PLUS[v[4]][-5]
         v[4] = x if x >= LO else LO   # only a rule can leave the range
     return tuple(v)
 
@@ -729,70 +732,70 @@ def _v0_6(lv, ctx):   # Avoid.WallL, hexapod.pf:151
 def _v0_7(lv, ctx):   # Avoid.Stuck, hexapod.pf:159
     v = [-5, -5, -5, -5, -5, -5, -5, -5]
     if lv[1][2] <= 2 or lv[1][3] <= 2 or lv[1][4] <= 2:
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][2] <= 2 or lv[1][3] <= 2 or lv[1][4] <= 2 or lv[1][5] <= 2:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][5] <= 2:
-        x = combine(v[2], -5)
+        x = PLUS[v[2]][-5]
         v[2] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][1] <= 2:
-        x = combine(v[6], -5)
+        x = PLUS[v[6]][-5]
         v[6] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][1] <= 2 or lv[1][2] <= 2 or lv[1][3] <= 2 or lv[1][4] <= 2:
-        x = combine(v[7], -5)
+        x = PLUS[v[7]][-5]
         v[7] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[2], -5)
+        x = PLUS[v[2]][-5]
         v[2] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[3], -5)
+        x = PLUS[v[3]][-5]
         v[3] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[5], -5)
+        x = PLUS[v[5]][-5]
         v[5] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[6], -5)
+        x = PLUS[v[6]][-5]
         v[6] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[7], -5)
+        x = PLUS[v[7]][-5]
         v[7] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0:
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][6] <= 0:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][1] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][5] <= 0 or lv[1][6] <= 0:
-        x = combine(v[2], -5)
+        x = PLUS[v[2]][-5]
         v[2] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][1] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][5] <= 0 or lv[1][6] <= 0:
-        x = combine(v[3], -5)
+        x = PLUS[v[3]][-5]
         v[3] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][1] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][5] <= 0 or lv[1][6] <= 0:
-        x = combine(v[5], -5)
+        x = PLUS[v[5]][-5]
         v[5] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][1] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][5] <= 0 or lv[1][6] <= 0:
-        x = combine(v[6], -5)
+        x = PLUS[v[6]][-5]
         v[6] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][6] <= 0:
-        x = combine(v[7], -5)
+        x = PLUS[v[7]][-5]
         v[7] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][6] <= 1:
-        x = combine(v[4], -5)
+        x = PLUS[v[4]][-5]
         v[4] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 1:
-        x = combine(v[4], -5)
+        x = PLUS[v[4]][-5]
         v[4] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][7] <= 2:
-        x = combine(v[4], -5)
+        x = PLUS[v[4]][-5]
         v[4] = x if x >= LO else LO   # only a rule can leave the range
     return tuple(v)
 
@@ -800,70 +803,70 @@ def _v0_7(lv, ctx):   # Avoid.Stuck, hexapod.pf:159
 def _v1_0(lv, ctx):   # Dodge.Clear, hexapod.pf:179
     v = [6, 3, 1, -10, -10, -10, 1, 3]
     if lv[1][2] <= 2 or lv[1][3] <= 2 or lv[1][4] <= 2:
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][2] <= 2 or lv[1][3] <= 2 or lv[1][4] <= 2 or lv[1][5] <= 2:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][5] <= 2:
-        x = combine(v[2], -5)
+        x = PLUS[v[2]][-5]
         v[2] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][1] <= 2:
-        x = combine(v[6], -5)
+        x = PLUS[v[6]][-5]
         v[6] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][1] <= 2 or lv[1][2] <= 2 or lv[1][3] <= 2 or lv[1][4] <= 2:
-        x = combine(v[7], -5)
+        x = PLUS[v[7]][-5]
         v[7] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[2], -5)
+        x = PLUS[v[2]][-5]
         v[2] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[3], -5)
+        x = PLUS[v[3]][-5]
         v[3] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[5], -5)
+        x = PLUS[v[5]][-5]
         v[5] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[6], -5)
+        x = PLUS[v[6]][-5]
         v[6] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[7], -5)
+        x = PLUS[v[7]][-5]
         v[7] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0:
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][6] <= 0:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][1] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][5] <= 0 or lv[1][6] <= 0:
-        x = combine(v[2], -5)
+        x = PLUS[v[2]][-5]
         v[2] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][1] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][5] <= 0 or lv[1][6] <= 0:
-        x = combine(v[3], -5)
+        x = PLUS[v[3]][-5]
         v[3] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][1] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][5] <= 0 or lv[1][6] <= 0:
-        x = combine(v[5], -5)
+        x = PLUS[v[5]][-5]
         v[5] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][1] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][5] <= 0 or lv[1][6] <= 0:
-        x = combine(v[6], -5)
+        x = PLUS[v[6]][-5]
         v[6] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][6] <= 0:
-        x = combine(v[7], -5)
+        x = PLUS[v[7]][-5]
         v[7] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][6] <= 1:
-        x = combine(v[4], -5)
+        x = PLUS[v[4]][-5]
         v[4] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 1:
-        x = combine(v[4], -5)
+        x = PLUS[v[4]][-5]
         v[4] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][7] <= 2:
-        x = combine(v[4], -5)
+        x = PLUS[v[4]][-5]
         v[4] = x if x >= LO else LO   # only a rule can leave the range
     return tuple(v)
 
@@ -871,70 +874,70 @@ def _v1_0(lv, ctx):   # Dodge.Clear, hexapod.pf:179
 def _v1_1(lv, ctx):   # Dodge.TurnLeft, hexapod.pf:191
     v = [-5, 0, 6, 8, -10, -5, -5, -5]
     if lv[1][2] <= 2 or lv[1][3] <= 2 or lv[1][4] <= 2:
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][2] <= 2 or lv[1][3] <= 2 or lv[1][4] <= 2 or lv[1][5] <= 2:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][5] <= 2:
-        x = combine(v[2], -5)
+        x = PLUS[v[2]][-5]
         v[2] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][1] <= 2:
-        x = combine(v[6], -5)
+        x = PLUS[v[6]][-5]
         v[6] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][1] <= 2 or lv[1][2] <= 2 or lv[1][3] <= 2 or lv[1][4] <= 2:
-        x = combine(v[7], -5)
+        x = PLUS[v[7]][-5]
         v[7] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[2], -5)
+        x = PLUS[v[2]][-5]
         v[2] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[3], -5)
+        x = PLUS[v[3]][-5]
         v[3] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[5], -5)
+        x = PLUS[v[5]][-5]
         v[5] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[6], -5)
+        x = PLUS[v[6]][-5]
         v[6] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[7], -5)
+        x = PLUS[v[7]][-5]
         v[7] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0:
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][6] <= 0:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][1] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][5] <= 0 or lv[1][6] <= 0:
-        x = combine(v[2], -5)
+        x = PLUS[v[2]][-5]
         v[2] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][1] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][5] <= 0 or lv[1][6] <= 0:
-        x = combine(v[3], -5)
+        x = PLUS[v[3]][-5]
         v[3] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][1] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][5] <= 0 or lv[1][6] <= 0:
-        x = combine(v[5], -5)
+        x = PLUS[v[5]][-5]
         v[5] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][1] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][5] <= 0 or lv[1][6] <= 0:
-        x = combine(v[6], -5)
+        x = PLUS[v[6]][-5]
         v[6] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][6] <= 0:
-        x = combine(v[7], -5)
+        x = PLUS[v[7]][-5]
         v[7] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][6] <= 1:
-        x = combine(v[4], -5)
+        x = PLUS[v[4]][-5]
         v[4] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 1:
-        x = combine(v[4], -5)
+        x = PLUS[v[4]][-5]
         v[4] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][7] <= 2:
-        x = combine(v[4], -5)
+        x = PLUS[v[4]][-5]
         v[4] = x if x >= LO else LO   # only a rule can leave the range
     return tuple(v)
 
@@ -942,70 +945,70 @@ def _v1_1(lv, ctx):   # Dodge.TurnLeft, hexapod.pf:191
 def _v1_2(lv, ctx):   # Dodge.TurnRight, hexapod.pf:195
     v = [-5, -5, -5, -5, -10, 8, 6, 0]
     if lv[1][2] <= 2 or lv[1][3] <= 2 or lv[1][4] <= 2:
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][2] <= 2 or lv[1][3] <= 2 or lv[1][4] <= 2 or lv[1][5] <= 2:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][5] <= 2:
-        x = combine(v[2], -5)
+        x = PLUS[v[2]][-5]
         v[2] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][1] <= 2:
-        x = combine(v[6], -5)
+        x = PLUS[v[6]][-5]
         v[6] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][1] <= 2 or lv[1][2] <= 2 or lv[1][3] <= 2 or lv[1][4] <= 2:
-        x = combine(v[7], -5)
+        x = PLUS[v[7]][-5]
         v[7] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[2], -5)
+        x = PLUS[v[2]][-5]
         v[2] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[3], -5)
+        x = PLUS[v[3]][-5]
         v[3] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[5], -5)
+        x = PLUS[v[5]][-5]
         v[5] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[6], -5)
+        x = PLUS[v[6]][-5]
         v[6] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[7], -5)
+        x = PLUS[v[7]][-5]
         v[7] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0:
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][6] <= 0:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][1] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][5] <= 0 or lv[1][6] <= 0:
-        x = combine(v[2], -5)
+        x = PLUS[v[2]][-5]
         v[2] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][1] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][5] <= 0 or lv[1][6] <= 0:
-        x = combine(v[3], -5)
+        x = PLUS[v[3]][-5]
         v[3] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][1] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][5] <= 0 or lv[1][6] <= 0:
-        x = combine(v[5], -5)
+        x = PLUS[v[5]][-5]
         v[5] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][1] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][5] <= 0 or lv[1][6] <= 0:
-        x = combine(v[6], -5)
+        x = PLUS[v[6]][-5]
         v[6] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][6] <= 0:
-        x = combine(v[7], -5)
+        x = PLUS[v[7]][-5]
         v[7] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][6] <= 1:
-        x = combine(v[4], -5)
+        x = PLUS[v[4]][-5]
         v[4] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 1:
-        x = combine(v[4], -5)
+        x = PLUS[v[4]][-5]
         v[4] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][7] <= 2:
-        x = combine(v[4], -5)
+        x = PLUS[v[4]][-5]
         v[4] = x if x >= LO else LO   # only a rule can leave the range
     return tuple(v)
 
@@ -1013,70 +1016,70 @@ def _v1_2(lv, ctx):   # Dodge.TurnRight, hexapod.pf:195
 def _v1_3(lv, ctx):   # Dodge.AwayL, hexapod.pf:199
     v = [6, 3, 1, -10, -10, -10, -5, -5]
     if lv[1][2] <= 2 or lv[1][3] <= 2 or lv[1][4] <= 2:
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][2] <= 2 or lv[1][3] <= 2 or lv[1][4] <= 2 or lv[1][5] <= 2:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][5] <= 2:
-        x = combine(v[2], -5)
+        x = PLUS[v[2]][-5]
         v[2] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][1] <= 2:
-        x = combine(v[6], -5)
+        x = PLUS[v[6]][-5]
         v[6] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][1] <= 2 or lv[1][2] <= 2 or lv[1][3] <= 2 or lv[1][4] <= 2:
-        x = combine(v[7], -5)
+        x = PLUS[v[7]][-5]
         v[7] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[2], -5)
+        x = PLUS[v[2]][-5]
         v[2] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[3], -5)
+        x = PLUS[v[3]][-5]
         v[3] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[5], -5)
+        x = PLUS[v[5]][-5]
         v[5] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[6], -5)
+        x = PLUS[v[6]][-5]
         v[6] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[7], -5)
+        x = PLUS[v[7]][-5]
         v[7] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0:
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][6] <= 0:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][1] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][5] <= 0 or lv[1][6] <= 0:
-        x = combine(v[2], -5)
+        x = PLUS[v[2]][-5]
         v[2] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][1] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][5] <= 0 or lv[1][6] <= 0:
-        x = combine(v[3], -5)
+        x = PLUS[v[3]][-5]
         v[3] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][1] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][5] <= 0 or lv[1][6] <= 0:
-        x = combine(v[5], -5)
+        x = PLUS[v[5]][-5]
         v[5] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][1] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][5] <= 0 or lv[1][6] <= 0:
-        x = combine(v[6], -5)
+        x = PLUS[v[6]][-5]
         v[6] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][6] <= 0:
-        x = combine(v[7], -5)
+        x = PLUS[v[7]][-5]
         v[7] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][6] <= 1:
-        x = combine(v[4], -5)
+        x = PLUS[v[4]][-5]
         v[4] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 1:
-        x = combine(v[4], -5)
+        x = PLUS[v[4]][-5]
         v[4] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][7] <= 2:
-        x = combine(v[4], -5)
+        x = PLUS[v[4]][-5]
         v[4] = x if x >= LO else LO   # only a rule can leave the range
     return tuple(v)
 
@@ -1084,70 +1087,70 @@ def _v1_3(lv, ctx):   # Dodge.AwayL, hexapod.pf:199
 def _v1_4(lv, ctx):   # Dodge.AwayR, hexapod.pf:205
     v = [6, -5, -5, -10, -10, -10, 1, 3]
     if lv[1][2] <= 2 or lv[1][3] <= 2 or lv[1][4] <= 2:
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][2] <= 2 or lv[1][3] <= 2 or lv[1][4] <= 2 or lv[1][5] <= 2:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][5] <= 2:
-        x = combine(v[2], -5)
+        x = PLUS[v[2]][-5]
         v[2] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][1] <= 2:
-        x = combine(v[6], -5)
+        x = PLUS[v[6]][-5]
         v[6] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][1] <= 2 or lv[1][2] <= 2 or lv[1][3] <= 2 or lv[1][4] <= 2:
-        x = combine(v[7], -5)
+        x = PLUS[v[7]][-5]
         v[7] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[2], -5)
+        x = PLUS[v[2]][-5]
         v[2] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[3], -5)
+        x = PLUS[v[3]][-5]
         v[3] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[5], -5)
+        x = PLUS[v[5]][-5]
         v[5] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[6], -5)
+        x = PLUS[v[6]][-5]
         v[6] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0:
-        x = combine(v[7], -5)
+        x = PLUS[v[7]][-5]
         v[7] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0:
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][6] <= 0:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][1] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][5] <= 0 or lv[1][6] <= 0:
-        x = combine(v[2], -5)
+        x = PLUS[v[2]][-5]
         v[2] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][1] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][5] <= 0 or lv[1][6] <= 0:
-        x = combine(v[3], -5)
+        x = PLUS[v[3]][-5]
         v[3] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][1] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][5] <= 0 or lv[1][6] <= 0:
-        x = combine(v[5], -5)
+        x = PLUS[v[5]][-5]
         v[5] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][1] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][5] <= 0 or lv[1][6] <= 0:
-        x = combine(v[6], -5)
+        x = PLUS[v[6]][-5]
         v[6] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][2] <= 0 or lv[1][3] <= 0 or lv[1][4] <= 0 or lv[1][6] <= 0:
-        x = combine(v[7], -5)
+        x = PLUS[v[7]][-5]
         v[7] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][6] <= 1:
-        x = combine(v[4], -5)
+        x = PLUS[v[4]][-5]
         v[4] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 1:
-        x = combine(v[4], -5)
+        x = PLUS[v[4]][-5]
         v[4] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][7] <= 2:
-        x = combine(v[4], -5)
+        x = PLUS[v[4]][-5]
         v[4] = x if x >= LO else LO   # only a rule can leave the range
     return tuple(v)
 
@@ -1247,25 +1250,25 @@ def _v3_1(lv, ctx):   # Beacon.Homing, hexapod.pf:302
         for d, x in _SPREAD3_1[p]:
             v[d] = x
     if bearing_of(3, lv[3]) == 7:
-        x = combine(v[6], 7)
+        x = PLUS[v[6]][7]
         v[6] = x if x <= HI else HI   # only a rule can leave the range
     if bearing_of(3, lv[3]) == 1:
-        x = combine(v[2], 7)
+        x = PLUS[v[2]][7]
         v[2] = x if x <= HI else HI   # only a rule can leave the range
     if (lv[3][1] != 0 and lv[3][3] == 0):
-        x = combine(v[6], 10)
+        x = PLUS[v[6]][10]
         v[6] = x if x <= HI else HI   # only a rule can leave the range
     if (lv[3][5] != 0 and lv[3][3] == 0):
-        x = combine(v[2], 10)
+        x = PLUS[v[2]][10]
         v[2] = x if x <= HI else HI   # only a rule can leave the range
     if (lv[3][3] == 0 and (lv[3][1] != 0 or lv[3][5] != 0)):
-        x = combine(v[0], -1)
+        x = PLUS[v[0]][-1]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if (lv[3][1] != 0 and lv[3][3] == 0):
-        x = combine(v[7], -1)
+        x = PLUS[v[7]][-1]
         v[7] = x if x >= LO else LO   # only a rule can leave the range
     if (lv[3][5] != 0 and lv[3][3] == 0):
-        x = combine(v[1], -1)
+        x = PLUS[v[1]][-1]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     return tuple(v)
 

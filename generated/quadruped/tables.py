@@ -9,7 +9,7 @@ level indices (`lv[sensor][element]`, levels numbered near to far, none/wide/sho
 0/1/2), `S[module]` is a module's state index, and every look-up is a table.
 """
 
-from .pf import combine
+from .pf import combine_table
 
 ROBOT = 'quadruped'
 PERIOD_MS = 200
@@ -217,55 +217,58 @@ def _g28(lv, S):
 # ---------------------------------------------------------------- vectors, one function per state
 # ctx: (compass peak direction or None, then per landmark sensor (direction, id) or None)
 
+# x ⊕ y as PLUS[x][y] (pf.combine, eq. 1) for the rules below: x a potential, y a rule's value
+PLUS = combine_table(-10, 10, -5, 6)
+
 def _v0_0(lv, ctx):   # Avoid.Avoid, quadruped.pf:115
     v = [6, 2, 0, -10, -10, -10, 0, 2]
     if lv[0][3] <= 1:
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][3] <= 1 or lv[0][4] <= 1:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][5] <= 1:
-        x = combine(v[2], -5)
+        x = PLUS[v[2]][-5]
         v[2] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][6] <= 1:
-        x = combine(v[3], -5)
+        x = PLUS[v[3]][-5]
         v[3] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][7] <= 1:
-        x = combine(v[4], -5)
+        x = PLUS[v[4]][-5]
         v[4] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 1:
-        x = combine(v[5], -5)
+        x = PLUS[v[5]][-5]
         v[5] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][1] <= 1:
-        x = combine(v[6], -5)
+        x = PLUS[v[6]][-5]
         v[6] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][2] <= 1 or lv[0][3] <= 1:
-        x = combine(v[7], -5)
+        x = PLUS[v[7]][-5]
         v[7] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][2] <= 0 or lv[0][3] <= 0 or lv[0][4] <= 0:
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0 or lv[0][2] <= 0 or lv[0][3] <= 0 or lv[0][4] <= 0 or lv[0][5] <= 0 or lv[0][6] <= 0 or lv[0][7] <= 0:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0 or lv[0][2] <= 0 or lv[0][3] <= 0 or lv[0][4] <= 0 or lv[0][5] <= 0 or lv[0][6] <= 0 or lv[0][7] <= 0:
-        x = combine(v[2], -5)
+        x = PLUS[v[2]][-5]
         v[2] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0 or lv[0][2] <= 0 or lv[0][3] <= 0 or lv[0][4] <= 0 or lv[0][5] <= 0 or lv[0][6] <= 0 or lv[0][7] <= 0:
-        x = combine(v[3], -5)
+        x = PLUS[v[3]][-5]
         v[3] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][6] <= 0:
-        x = combine(v[4], -5)
+        x = PLUS[v[4]][-5]
         v[4] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0 or lv[0][2] <= 0 or lv[0][3] <= 0 or lv[0][4] <= 0 or lv[0][5] <= 0 or lv[0][6] <= 0 or lv[0][7] <= 0:
-        x = combine(v[5], -5)
+        x = PLUS[v[5]][-5]
         v[5] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0 or lv[0][2] <= 0 or lv[0][3] <= 0 or lv[0][4] <= 0 or lv[0][5] <= 0 or lv[0][6] <= 0 or lv[0][7] <= 0:
-        x = combine(v[6], -5)
+        x = PLUS[v[6]][-5]
         v[6] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0 or lv[0][2] <= 0 or lv[0][3] <= 0 or lv[0][4] <= 0 or lv[0][5] <= 0 or lv[0][6] <= 0 or lv[0][7] <= 0:
-        x = combine(v[7], -5)
+        x = PLUS[v[7]][-5]
         v[7] = x if x >= LO else LO   # only a rule can leave the range
     return tuple(v)
 
@@ -273,55 +276,55 @@ def _v0_0(lv, ctx):   # Avoid.Avoid, quadruped.pf:115
 def _v0_1(lv, ctx):   # Avoid.WallR, quadruped.pf:129
     v = [6, 2, 0, -10, -10, -10, -5, -5]
     if lv[0][2] <= 1:
-        x = combine(v[1], 6)
+        x = PLUS[v[1]][6]
         v[1] = x if x <= HI else HI   # only a rule can leave the range
     if lv[0][3] <= 1:
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][3] <= 1 or lv[0][4] <= 1:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][5] <= 1:
-        x = combine(v[2], -5)
+        x = PLUS[v[2]][-5]
         v[2] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][6] <= 1:
-        x = combine(v[3], -5)
+        x = PLUS[v[3]][-5]
         v[3] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][7] <= 1:
-        x = combine(v[4], -5)
+        x = PLUS[v[4]][-5]
         v[4] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 1:
-        x = combine(v[5], -5)
+        x = PLUS[v[5]][-5]
         v[5] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][1] <= 1:
-        x = combine(v[6], -5)
+        x = PLUS[v[6]][-5]
         v[6] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][2] <= 1 or lv[0][3] <= 1:
-        x = combine(v[7], -5)
+        x = PLUS[v[7]][-5]
         v[7] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][2] <= 0 or lv[0][3] <= 0 or lv[0][4] <= 0:
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0 or lv[0][2] <= 0 or lv[0][3] <= 0 or lv[0][4] <= 0 or lv[0][5] <= 0 or lv[0][6] <= 0 or lv[0][7] <= 0:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0 or lv[0][2] <= 0 or lv[0][3] <= 0 or lv[0][4] <= 0 or lv[0][5] <= 0 or lv[0][6] <= 0 or lv[0][7] <= 0:
-        x = combine(v[2], -5)
+        x = PLUS[v[2]][-5]
         v[2] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0 or lv[0][2] <= 0 or lv[0][3] <= 0 or lv[0][4] <= 0 or lv[0][5] <= 0 or lv[0][6] <= 0 or lv[0][7] <= 0:
-        x = combine(v[3], -5)
+        x = PLUS[v[3]][-5]
         v[3] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][6] <= 0:
-        x = combine(v[4], -5)
+        x = PLUS[v[4]][-5]
         v[4] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0 or lv[0][2] <= 0 or lv[0][3] <= 0 or lv[0][4] <= 0 or lv[0][5] <= 0 or lv[0][6] <= 0 or lv[0][7] <= 0:
-        x = combine(v[5], -5)
+        x = PLUS[v[5]][-5]
         v[5] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0 or lv[0][2] <= 0 or lv[0][3] <= 0 or lv[0][4] <= 0 or lv[0][5] <= 0 or lv[0][6] <= 0 or lv[0][7] <= 0:
-        x = combine(v[6], -5)
+        x = PLUS[v[6]][-5]
         v[6] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0 or lv[0][2] <= 0 or lv[0][3] <= 0 or lv[0][4] <= 0 or lv[0][5] <= 0 or lv[0][6] <= 0 or lv[0][7] <= 0:
-        x = combine(v[7], -5)
+        x = PLUS[v[7]][-5]
         v[7] = x if x >= LO else LO   # only a rule can leave the range
     return tuple(v)
 
@@ -329,55 +332,55 @@ def _v0_1(lv, ctx):   # Avoid.WallR, quadruped.pf:129
 def _v0_2(lv, ctx):   # Avoid.WallL, quadruped.pf:138
     v = [6, -5, -5, -10, -10, -10, 0, 2]
     if lv[0][4] <= 1:
-        x = combine(v[7], 6)
+        x = PLUS[v[7]][6]
         v[7] = x if x <= HI else HI   # only a rule can leave the range
     if lv[0][3] <= 1:
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][3] <= 1 or lv[0][4] <= 1:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][5] <= 1:
-        x = combine(v[2], -5)
+        x = PLUS[v[2]][-5]
         v[2] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][6] <= 1:
-        x = combine(v[3], -5)
+        x = PLUS[v[3]][-5]
         v[3] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][7] <= 1:
-        x = combine(v[4], -5)
+        x = PLUS[v[4]][-5]
         v[4] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 1:
-        x = combine(v[5], -5)
+        x = PLUS[v[5]][-5]
         v[5] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][1] <= 1:
-        x = combine(v[6], -5)
+        x = PLUS[v[6]][-5]
         v[6] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][2] <= 1 or lv[0][3] <= 1:
-        x = combine(v[7], -5)
+        x = PLUS[v[7]][-5]
         v[7] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][2] <= 0 or lv[0][3] <= 0 or lv[0][4] <= 0:
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0 or lv[0][2] <= 0 or lv[0][3] <= 0 or lv[0][4] <= 0 or lv[0][5] <= 0 or lv[0][6] <= 0 or lv[0][7] <= 0:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0 or lv[0][2] <= 0 or lv[0][3] <= 0 or lv[0][4] <= 0 or lv[0][5] <= 0 or lv[0][6] <= 0 or lv[0][7] <= 0:
-        x = combine(v[2], -5)
+        x = PLUS[v[2]][-5]
         v[2] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0 or lv[0][2] <= 0 or lv[0][3] <= 0 or lv[0][4] <= 0 or lv[0][5] <= 0 or lv[0][6] <= 0 or lv[0][7] <= 0:
-        x = combine(v[3], -5)
+        x = PLUS[v[3]][-5]
         v[3] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][6] <= 0:
-        x = combine(v[4], -5)
+        x = PLUS[v[4]][-5]
         v[4] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0 or lv[0][2] <= 0 or lv[0][3] <= 0 or lv[0][4] <= 0 or lv[0][5] <= 0 or lv[0][6] <= 0 or lv[0][7] <= 0:
-        x = combine(v[5], -5)
+        x = PLUS[v[5]][-5]
         v[5] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0 or lv[0][2] <= 0 or lv[0][3] <= 0 or lv[0][4] <= 0 or lv[0][5] <= 0 or lv[0][6] <= 0 or lv[0][7] <= 0:
-        x = combine(v[6], -5)
+        x = PLUS[v[6]][-5]
         v[6] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0 or lv[0][2] <= 0 or lv[0][3] <= 0 or lv[0][4] <= 0 or lv[0][5] <= 0 or lv[0][6] <= 0 or lv[0][7] <= 0:
-        x = combine(v[7], -5)
+        x = PLUS[v[7]][-5]
         v[7] = x if x >= LO else LO   # only a rule can leave the range
     return tuple(v)
 
@@ -385,52 +388,52 @@ def _v0_2(lv, ctx):   # Avoid.WallL, quadruped.pf:138
 def _v0_3(lv, ctx):   # Avoid.Narrow, quadruped.pf:148
     v = [8, 2, -5, -10, -10, -10, -5, 2]
     if lv[0][3] <= 1:
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][3] <= 1 or lv[0][4] <= 1:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][5] <= 1:
-        x = combine(v[2], -5)
+        x = PLUS[v[2]][-5]
         v[2] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][6] <= 1:
-        x = combine(v[3], -5)
+        x = PLUS[v[3]][-5]
         v[3] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][7] <= 1:
-        x = combine(v[4], -5)
+        x = PLUS[v[4]][-5]
         v[4] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 1:
-        x = combine(v[5], -5)
+        x = PLUS[v[5]][-5]
         v[5] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][1] <= 1:
-        x = combine(v[6], -5)
+        x = PLUS[v[6]][-5]
         v[6] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][2] <= 1 or lv[0][3] <= 1:
-        x = combine(v[7], -5)
+        x = PLUS[v[7]][-5]
         v[7] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][2] <= 0 or lv[0][3] <= 0 or lv[0][4] <= 0:
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0 or lv[0][2] <= 0 or lv[0][3] <= 0 or lv[0][4] <= 0 or lv[0][5] <= 0 or lv[0][6] <= 0 or lv[0][7] <= 0:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0 or lv[0][2] <= 0 or lv[0][3] <= 0 or lv[0][4] <= 0 or lv[0][5] <= 0 or lv[0][6] <= 0 or lv[0][7] <= 0:
-        x = combine(v[2], -5)
+        x = PLUS[v[2]][-5]
         v[2] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0 or lv[0][2] <= 0 or lv[0][3] <= 0 or lv[0][4] <= 0 or lv[0][5] <= 0 or lv[0][6] <= 0 or lv[0][7] <= 0:
-        x = combine(v[3], -5)
+        x = PLUS[v[3]][-5]
         v[3] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][6] <= 0:
-        x = combine(v[4], -5)
+        x = PLUS[v[4]][-5]
         v[4] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0 or lv[0][2] <= 0 or lv[0][3] <= 0 or lv[0][4] <= 0 or lv[0][5] <= 0 or lv[0][6] <= 0 or lv[0][7] <= 0:
-        x = combine(v[5], -5)
+        x = PLUS[v[5]][-5]
         v[5] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0 or lv[0][2] <= 0 or lv[0][3] <= 0 or lv[0][4] <= 0 or lv[0][5] <= 0 or lv[0][6] <= 0 or lv[0][7] <= 0:
-        x = combine(v[6], -5)
+        x = PLUS[v[6]][-5]
         v[6] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0 or lv[0][2] <= 0 or lv[0][3] <= 0 or lv[0][4] <= 0 or lv[0][5] <= 0 or lv[0][6] <= 0 or lv[0][7] <= 0:
-        x = combine(v[7], -5)
+        x = PLUS[v[7]][-5]
         v[7] = x if x >= LO else LO   # only a rule can leave the range
     return tuple(v)
 
@@ -438,52 +441,52 @@ def _v0_3(lv, ctx):   # Avoid.Narrow, quadruped.pf:148
 def _v0_4(lv, ctx):   # Avoid.RotateLeft, quadruped.pf:163
     v = [-5, 2, 6, 4, -10, -5, -5, -5]
     if lv[0][3] <= 1:
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][3] <= 1 or lv[0][4] <= 1:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][5] <= 1:
-        x = combine(v[2], -5)
+        x = PLUS[v[2]][-5]
         v[2] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][6] <= 1:
-        x = combine(v[3], -5)
+        x = PLUS[v[3]][-5]
         v[3] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][7] <= 1:
-        x = combine(v[4], -5)
+        x = PLUS[v[4]][-5]
         v[4] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 1:
-        x = combine(v[5], -5)
+        x = PLUS[v[5]][-5]
         v[5] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][1] <= 1:
-        x = combine(v[6], -5)
+        x = PLUS[v[6]][-5]
         v[6] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][2] <= 1 or lv[0][3] <= 1:
-        x = combine(v[7], -5)
+        x = PLUS[v[7]][-5]
         v[7] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][2] <= 0 or lv[0][3] <= 0 or lv[0][4] <= 0:
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0 or lv[0][2] <= 0 or lv[0][3] <= 0 or lv[0][4] <= 0 or lv[0][5] <= 0 or lv[0][6] <= 0 or lv[0][7] <= 0:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0 or lv[0][2] <= 0 or lv[0][3] <= 0 or lv[0][4] <= 0 or lv[0][5] <= 0 or lv[0][6] <= 0 or lv[0][7] <= 0:
-        x = combine(v[2], -5)
+        x = PLUS[v[2]][-5]
         v[2] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0 or lv[0][2] <= 0 or lv[0][3] <= 0 or lv[0][4] <= 0 or lv[0][5] <= 0 or lv[0][6] <= 0 or lv[0][7] <= 0:
-        x = combine(v[3], -5)
+        x = PLUS[v[3]][-5]
         v[3] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][6] <= 0:
-        x = combine(v[4], -5)
+        x = PLUS[v[4]][-5]
         v[4] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0 or lv[0][2] <= 0 or lv[0][3] <= 0 or lv[0][4] <= 0 or lv[0][5] <= 0 or lv[0][6] <= 0 or lv[0][7] <= 0:
-        x = combine(v[5], -5)
+        x = PLUS[v[5]][-5]
         v[5] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0 or lv[0][2] <= 0 or lv[0][3] <= 0 or lv[0][4] <= 0 or lv[0][5] <= 0 or lv[0][6] <= 0 or lv[0][7] <= 0:
-        x = combine(v[6], -5)
+        x = PLUS[v[6]][-5]
         v[6] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0 or lv[0][2] <= 0 or lv[0][3] <= 0 or lv[0][4] <= 0 or lv[0][5] <= 0 or lv[0][6] <= 0 or lv[0][7] <= 0:
-        x = combine(v[7], -5)
+        x = PLUS[v[7]][-5]
         v[7] = x if x >= LO else LO   # only a rule can leave the range
     return tuple(v)
 
@@ -491,52 +494,52 @@ def _v0_4(lv, ctx):   # Avoid.RotateLeft, quadruped.pf:163
 def _v0_5(lv, ctx):   # Avoid.RotateRight, quadruped.pf:169
     v = [-5, -5, -5, -5, -10, 4, 6, 2]
     if lv[0][3] <= 1:
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][3] <= 1 or lv[0][4] <= 1:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][5] <= 1:
-        x = combine(v[2], -5)
+        x = PLUS[v[2]][-5]
         v[2] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][6] <= 1:
-        x = combine(v[3], -5)
+        x = PLUS[v[3]][-5]
         v[3] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][7] <= 1:
-        x = combine(v[4], -5)
+        x = PLUS[v[4]][-5]
         v[4] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 1:
-        x = combine(v[5], -5)
+        x = PLUS[v[5]][-5]
         v[5] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][1] <= 1:
-        x = combine(v[6], -5)
+        x = PLUS[v[6]][-5]
         v[6] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][2] <= 1 or lv[0][3] <= 1:
-        x = combine(v[7], -5)
+        x = PLUS[v[7]][-5]
         v[7] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][2] <= 0 or lv[0][3] <= 0 or lv[0][4] <= 0:
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0 or lv[0][2] <= 0 or lv[0][3] <= 0 or lv[0][4] <= 0 or lv[0][5] <= 0 or lv[0][6] <= 0 or lv[0][7] <= 0:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0 or lv[0][2] <= 0 or lv[0][3] <= 0 or lv[0][4] <= 0 or lv[0][5] <= 0 or lv[0][6] <= 0 or lv[0][7] <= 0:
-        x = combine(v[2], -5)
+        x = PLUS[v[2]][-5]
         v[2] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0 or lv[0][2] <= 0 or lv[0][3] <= 0 or lv[0][4] <= 0 or lv[0][5] <= 0 or lv[0][6] <= 0 or lv[0][7] <= 0:
-        x = combine(v[3], -5)
+        x = PLUS[v[3]][-5]
         v[3] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][6] <= 0:
-        x = combine(v[4], -5)
+        x = PLUS[v[4]][-5]
         v[4] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0 or lv[0][2] <= 0 or lv[0][3] <= 0 or lv[0][4] <= 0 or lv[0][5] <= 0 or lv[0][6] <= 0 or lv[0][7] <= 0:
-        x = combine(v[5], -5)
+        x = PLUS[v[5]][-5]
         v[5] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0 or lv[0][2] <= 0 or lv[0][3] <= 0 or lv[0][4] <= 0 or lv[0][5] <= 0 or lv[0][6] <= 0 or lv[0][7] <= 0:
-        x = combine(v[6], -5)
+        x = PLUS[v[6]][-5]
         v[6] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0 or lv[0][2] <= 0 or lv[0][3] <= 0 or lv[0][4] <= 0 or lv[0][5] <= 0 or lv[0][6] <= 0 or lv[0][7] <= 0:
-        x = combine(v[7], -5)
+        x = PLUS[v[7]][-5]
         v[7] = x if x >= LO else LO   # only a rule can leave the range
     return tuple(v)
 
@@ -544,7 +547,7 @@ def _v0_5(lv, ctx):   # Avoid.RotateRight, quadruped.pf:169
 def _v0_6(lv, ctx):   # Avoid.Urgent, quadruped.pf:178
     v = [-5, -5, -5, -5, 5, -5, -5, -5]
     if (lv[0][7] <= 1 or lv[0][0] <= 0 or lv[0][6] <= 0):
-        x = combine(v[4], -5)
+        x = PLUS[v[4]][-5]
         v[4] = x if x >= LO else LO   # only a rule can leave the range
     return tuple(v)
 

@@ -9,7 +9,7 @@ level indices (`lv[sensor][element]`, levels numbered near to far, none/wide/sho
 0/1/2), `S[module]` is a module's state index, and every look-up is a table.
 """
 
-from .pf import combine
+from .pf import combine_table
 
 ROBOT = 'wheeled'
 PERIOD_MS = 100
@@ -166,40 +166,43 @@ def _g17(lv, S):
 # ---------------------------------------------------------------- vectors, one function per state
 # ctx: (compass peak direction or None, then per landmark sensor (direction, id) or None)
 
+# x ⊕ y as PLUS[x][y] (pf.combine, eq. 1) for the rules below: x a potential, y a rule's value
+PLUS = combine_table(-10, 10, -5, 0)
+
 def _v0_0(lv, ctx):   # Avoid.Clear, wheeled.pf:107
     v = [8, 2, -10, 2]
     if lv[0][1] <= 1 or lv[0][2] <= 1 or lv[0][3] <= 1:
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 1:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][4] <= 1:
-        x = combine(v[3], -5)
+        x = PLUS[v[3]][-5]
         v[3] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 1 or lv[1][1] <= 1 or lv[1][2] <= 1:
-        x = combine(v[2], -5)
+        x = PLUS[v[2]][-5]
         v[2] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0 or lv[0][2] <= 0 or lv[0][3] <= 0 or lv[0][4] <= 0:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0 or lv[0][2] <= 0 or lv[0][3] <= 0 or lv[0][4] <= 0:
-        x = combine(v[3], -5)
+        x = PLUS[v[3]][-5]
         v[3] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][1] <= 0 or lv[1][2] <= 0:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][1] <= 0 or lv[1][2] <= 0:
-        x = combine(v[3], -5)
+        x = PLUS[v[3]][-5]
         v[3] = x if x >= LO else LO   # only a rule can leave the range
     if lv[2][0] <= 0 or lv[2][1] <= 0:
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[2][0] <= 0 or lv[2][1] <= 0:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[2][0] <= 0 or lv[2][1] <= 0:
-        x = combine(v[3], -5)
+        x = PLUS[v[3]][-5]
         v[3] = x if x >= LO else LO   # only a rule can leave the range
     return tuple(v)
 
@@ -207,37 +210,37 @@ def _v0_0(lv, ctx):   # Avoid.Clear, wheeled.pf:107
 def _v0_1(lv, ctx):   # Avoid.TurnRight, wheeled.pf:123
     v = [-5, 3, -10, 6]
     if lv[0][1] <= 1 or lv[0][2] <= 1 or lv[0][3] <= 1:
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 1:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][4] <= 1:
-        x = combine(v[3], -5)
+        x = PLUS[v[3]][-5]
         v[3] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 1 or lv[1][1] <= 1 or lv[1][2] <= 1:
-        x = combine(v[2], -5)
+        x = PLUS[v[2]][-5]
         v[2] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0 or lv[0][2] <= 0 or lv[0][3] <= 0 or lv[0][4] <= 0:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0 or lv[0][2] <= 0 or lv[0][3] <= 0 or lv[0][4] <= 0:
-        x = combine(v[3], -5)
+        x = PLUS[v[3]][-5]
         v[3] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][1] <= 0 or lv[1][2] <= 0:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][1] <= 0 or lv[1][2] <= 0:
-        x = combine(v[3], -5)
+        x = PLUS[v[3]][-5]
         v[3] = x if x >= LO else LO   # only a rule can leave the range
     if lv[2][0] <= 0 or lv[2][1] <= 0:
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[2][0] <= 0 or lv[2][1] <= 0:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[2][0] <= 0 or lv[2][1] <= 0:
-        x = combine(v[3], -5)
+        x = PLUS[v[3]][-5]
         v[3] = x if x >= LO else LO   # only a rule can leave the range
     return tuple(v)
 
@@ -245,37 +248,37 @@ def _v0_1(lv, ctx):   # Avoid.TurnRight, wheeled.pf:123
 def _v0_2(lv, ctx):   # Avoid.TurnLeft, wheeled.pf:129
     v = [-5, 6, -10, 3]
     if lv[0][1] <= 1 or lv[0][2] <= 1 or lv[0][3] <= 1:
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 1:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][4] <= 1:
-        x = combine(v[3], -5)
+        x = PLUS[v[3]][-5]
         v[3] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 1 or lv[1][1] <= 1 or lv[1][2] <= 1:
-        x = combine(v[2], -5)
+        x = PLUS[v[2]][-5]
         v[2] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0 or lv[0][2] <= 0 or lv[0][3] <= 0 or lv[0][4] <= 0:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0 or lv[0][2] <= 0 or lv[0][3] <= 0 or lv[0][4] <= 0:
-        x = combine(v[3], -5)
+        x = PLUS[v[3]][-5]
         v[3] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][1] <= 0 or lv[1][2] <= 0:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][1] <= 0 or lv[1][2] <= 0:
-        x = combine(v[3], -5)
+        x = PLUS[v[3]][-5]
         v[3] = x if x >= LO else LO   # only a rule can leave the range
     if lv[2][0] <= 0 or lv[2][1] <= 0:
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[2][0] <= 0 or lv[2][1] <= 0:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[2][0] <= 0 or lv[2][1] <= 0:
-        x = combine(v[3], -5)
+        x = PLUS[v[3]][-5]
         v[3] = x if x >= LO else LO   # only a rule can leave the range
     return tuple(v)
 
@@ -283,37 +286,37 @@ def _v0_2(lv, ctx):   # Avoid.TurnLeft, wheeled.pf:129
 def _v0_3(lv, ctx):   # Avoid.BackLeft, wheeled.pf:139
     v = [-5, -5, 5, -5]
     if lv[0][1] <= 1 or lv[0][2] <= 1 or lv[0][3] <= 1:
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 1:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][4] <= 1:
-        x = combine(v[3], -5)
+        x = PLUS[v[3]][-5]
         v[3] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 1 or lv[1][1] <= 1 or lv[1][2] <= 1:
-        x = combine(v[2], -5)
+        x = PLUS[v[2]][-5]
         v[2] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0 or lv[0][2] <= 0 or lv[0][3] <= 0 or lv[0][4] <= 0:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0 or lv[0][2] <= 0 or lv[0][3] <= 0 or lv[0][4] <= 0:
-        x = combine(v[3], -5)
+        x = PLUS[v[3]][-5]
         v[3] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][1] <= 0 or lv[1][2] <= 0:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][1] <= 0 or lv[1][2] <= 0:
-        x = combine(v[3], -5)
+        x = PLUS[v[3]][-5]
         v[3] = x if x >= LO else LO   # only a rule can leave the range
     if lv[2][0] <= 0 or lv[2][1] <= 0:
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[2][0] <= 0 or lv[2][1] <= 0:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[2][0] <= 0 or lv[2][1] <= 0:
-        x = combine(v[3], -5)
+        x = PLUS[v[3]][-5]
         v[3] = x if x >= LO else LO   # only a rule can leave the range
     return tuple(v)
 
@@ -321,37 +324,37 @@ def _v0_3(lv, ctx):   # Avoid.BackLeft, wheeled.pf:139
 def _v0_4(lv, ctx):   # Avoid.BackRight, wheeled.pf:143
     v = [-5, -5, 5, -5]
     if lv[0][1] <= 1 or lv[0][2] <= 1 or lv[0][3] <= 1:
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 1:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][4] <= 1:
-        x = combine(v[3], -5)
+        x = PLUS[v[3]][-5]
         v[3] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 1 or lv[1][1] <= 1 or lv[1][2] <= 1:
-        x = combine(v[2], -5)
+        x = PLUS[v[2]][-5]
         v[2] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0 or lv[0][2] <= 0 or lv[0][3] <= 0 or lv[0][4] <= 0:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 0 or lv[0][1] <= 0 or lv[0][2] <= 0 or lv[0][3] <= 0 or lv[0][4] <= 0:
-        x = combine(v[3], -5)
+        x = PLUS[v[3]][-5]
         v[3] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][1] <= 0 or lv[1][2] <= 0:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[1][0] <= 0 or lv[1][1] <= 0 or lv[1][2] <= 0:
-        x = combine(v[3], -5)
+        x = PLUS[v[3]][-5]
         v[3] = x if x >= LO else LO   # only a rule can leave the range
     if lv[2][0] <= 0 or lv[2][1] <= 0:
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[2][0] <= 0 or lv[2][1] <= 0:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[2][0] <= 0 or lv[2][1] <= 0:
-        x = combine(v[3], -5)
+        x = PLUS[v[3]][-5]
         v[3] = x if x >= LO else LO   # only a rule can leave the range
     return tuple(v)
 
@@ -359,13 +362,13 @@ def _v0_4(lv, ctx):   # Avoid.BackRight, wheeled.pf:143
 def _v1_0(lv, ctx):   # WallFollow.Seek, wheeled.pf:158
     v = [0, 0, 0, 0]
     if lv[0][1] <= 1 or lv[0][2] <= 1 or lv[0][3] <= 1:
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 1:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][4] <= 1:
-        x = combine(v[3], -5)
+        x = PLUS[v[3]][-5]
         v[3] = x if x >= LO else LO   # only a rule can leave the range
     return tuple(v)
 
@@ -373,13 +376,13 @@ def _v1_0(lv, ctx):   # WallFollow.Seek, wheeled.pf:158
 def _v1_1(lv, ctx):   # WallFollow.Follow, wheeled.pf:164
     v = [6, 0, 0, 0]
     if lv[0][1] <= 1 or lv[0][2] <= 1 or lv[0][3] <= 1:
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 1:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][4] <= 1:
-        x = combine(v[3], -5)
+        x = PLUS[v[3]][-5]
         v[3] = x if x >= LO else LO   # only a rule can leave the range
     return tuple(v)
 
@@ -387,13 +390,13 @@ def _v1_1(lv, ctx):   # WallFollow.Follow, wheeled.pf:164
 def _v1_2(lv, ctx):   # WallFollow.TooClose, wheeled.pf:170
     v = [3, -5, 0, 4]
     if lv[0][1] <= 1 or lv[0][2] <= 1 or lv[0][3] <= 1:
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 1:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][4] <= 1:
-        x = combine(v[3], -5)
+        x = PLUS[v[3]][-5]
         v[3] = x if x >= LO else LO   # only a rule can leave the range
     return tuple(v)
 
@@ -401,13 +404,13 @@ def _v1_2(lv, ctx):   # WallFollow.TooClose, wheeled.pf:170
 def _v1_3(lv, ctx):   # WallFollow.Lost, wheeled.pf:178
     v = [6, 2, 0, 0]
     if lv[0][1] <= 1 or lv[0][2] <= 1 or lv[0][3] <= 1:
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 1:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][4] <= 1:
-        x = combine(v[3], -5)
+        x = PLUS[v[3]][-5]
         v[3] = x if x >= LO else LO   # only a rule can leave the range
     return tuple(v)
 
@@ -415,13 +418,13 @@ def _v1_3(lv, ctx):   # WallFollow.Lost, wheeled.pf:178
 def _v1_4(lv, ctx):   # WallFollow.Corner, wheeled.pf:184
     v = [2, 6, 0, 0]
     if lv[0][1] <= 1 or lv[0][2] <= 1 or lv[0][3] <= 1:
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 1:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][4] <= 1:
-        x = combine(v[3], -5)
+        x = PLUS[v[3]][-5]
         v[3] = x if x >= LO else LO   # only a rule can leave the range
     return tuple(v)
 
@@ -429,13 +432,13 @@ def _v1_4(lv, ctx):   # WallFollow.Corner, wheeled.pf:184
 def _v1_5(lv, ctx):   # WallFollow.GiveUp, wheeled.pf:192
     v = [0, 0, 0, 0]
     if lv[0][1] <= 1 or lv[0][2] <= 1 or lv[0][3] <= 1:
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 1:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][4] <= 1:
-        x = combine(v[3], -5)
+        x = PLUS[v[3]][-5]
         v[3] = x if x >= LO else LO   # only a rule can leave the range
     return tuple(v)
 
@@ -443,13 +446,13 @@ def _v1_5(lv, ctx):   # WallFollow.GiveUp, wheeled.pf:192
 def _v2_0(lv, ctx):   # Wander.Wander, wheeled.pf:202
     v = [4, 1, 0, 1]
     if lv[0][1] <= 1 or lv[0][2] <= 1 or lv[0][3] <= 1:
-        x = combine(v[0], -5)
+        x = PLUS[v[0]][-5]
         v[0] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][0] <= 1:
-        x = combine(v[1], -5)
+        x = PLUS[v[1]][-5]
         v[1] = x if x >= LO else LO   # only a rule can leave the range
     if lv[0][4] <= 1:
-        x = combine(v[3], -5)
+        x = PLUS[v[3]][-5]
         v[3] = x if x >= LO else LO   # only a rule can leave the range
     return tuple(v)
 

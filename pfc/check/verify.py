@@ -195,17 +195,27 @@ class _Verifier:
 
     def combinations(self, sensors, choices=None):
         """`domain`'s {sensor: levels}, not assembled."""
-        parts = []
+        parts = [[(k, x) for x in values] for k, values in self.sensor_values(sensors, choices)]
+        for combo in itertools.product(*parts):
+            yield dict(combo)
+
+    def levels_tried(self, sensors, choices=None):
+        """Per sensor, in order: (k, per element the levels tried, whole?). A compass is one
+        element whose levels are the leg's directions (None: no leg), its value not a tuple."""
         choices = self.choices if choices is None else choices
+        out = []
         for k in sorted(sensors):
             s = self.low.sensors[k]
             if s["kind"] == "compass":
-                parts.append([(k, p) for p in [None] + list(range(len(self.low.directions)))])
+                out.append((k, [[None] + list(range(len(self.low.directions)))], True))
             else:
-                levels = choices.get(k) or [range(len(s["levels"]))] * s["count"]
-                parts.append([(k, lv) for lv in itertools.product(*levels)])
-        for combo in itertools.product(*parts):
-            yield dict(combo)
+                out.append((k, choices.get(k) or [range(len(s["levels"]))] * s["count"], False))
+        return out
+
+    def sensor_values(self, sensors, choices=None):
+        """Per sensor, in order: (k, every value it takes), as `combinations` combines them."""
+        return [(k, list(elements[0]) if whole else list(itertools.product(*elements)))
+                for k, elements, whole in self.levels_tried(sensors, choices)]
 
     def assemble(self, chosen: dict):
         """lv and ctx as the engine builds them; sensors not chosen read their first level."""
@@ -226,10 +236,14 @@ class _Verifier:
     def module_outcomes(self, k: int, keys):
         """Per state p of module k: {(post state, vector, property keys): witness} over every reading.
 
+        keys: per property, its `property_key` if the module reads a sensor of its verdict, else None.
         One pass over the readings serves every state: the readings and vectors are the costly
         part. Each distinct guard of the module is evaluated once per reading, each state's
-        transitions that hold once per combination of the guards' truths, and each vector once
-        per class of readings it can tell apart (`vector_key`).
+        transitions that hold once per combination of the guards' truths, each vector once per
+        class of readings it can tell apart (`vector_classes`), and each property key once per
+        class of the levels it reads. The classes of a reading are the elements' classes taken
+        together, so itertools.product makes them beside the readings, in the same order. A
+        reading whose guards' truths, vector class and property keys all came before adds nothing.
         """
         t = self.t
         states = self.spec.modules[k].states
@@ -242,44 +256,69 @@ class _Verifier:
                 if g not in guards:
                     guards.append(g)
             orders.append(tuple(guards.index(g) for _, g, _ in transitions))
-        vectors, memos, vector_key = t.VECTORS[k], [{} for _ in states], self.vector_key(k)
+        tried = self.levels_tried(self.uses[k], self.module_choices[k])
+        sensors = [j for j, _, _ in tried]
+        values = [values for _, values in self.sensor_values(self.uses[k], self.module_choices[k])]
+        atoms = [(j, None if whole else e, levels) for j, elements, whole in tried for e, levels in enumerate(elements)]
+        vector_class = self.vector_classes(k)
+        rules = [(key[1], [[key[2](j, e, x) for x in levels] for j, e, levels in atoms])
+                 for key in keys if key is not None]
+        classes = [itertools.product(*[[vector_class(j, e, x) for x in levels] for j, e, levels in atoms])]
+        classes += [itertools.product(*per_atom) for _, per_atom in rules]
+        key_memos = [{} for _ in rules]
+        where = [i for i, key in enumerate(keys) if key is not None]
+        plain = all(self.low.sensors[j]["kind"] == "distance" for j in sensors)
+        first_ctx = list(self.first_ctx)
+        vectors, memos = t.VECTORS[k], [{} for _ in states]
         by_truth = {}                   # every guard's truth -> each state's posts
-        for lv, ctx, chosen in self.domain(self.uses[k], self.module_choices[k]):
-            self.stats.readings += len(states)
+        done = set()                    # (truth, vector class, property keys) met
+        count = 0
+        for vals, vector_seen, *seen in zip(itertools.product(*values), *classes):
+            count += 1
+            if plain:               # `assemble`, without the compass and landmarks it need not handle
+                lv = list(self.first_lv)
+                for j, x in zip(sensors, vals):
+                    lv[j] = x
+                lv, ctx = tuple(lv), first_ctx
+            else:
+                lv, ctx, _ = self.assemble(dict(zip(sensors, vals)))
             truth = tuple([g(lv, None) for g in guards])
+            key = [None] * len(keys)
+            for i, (rule, _), memo, c in zip(where, rules, key_memos, seen):
+                found = memo.get(c)
+                if found is None:
+                    found = memo[c] = rule(lv, ctx)
+                key[i] = found
+            key = tuple(key)
+            if (truth, vector_seen, key) in done:
+                continue
+            done.add((truth, vector_seen, key))
+            chosen = dict(zip(sensors, vals))
             fired = by_truth.get(truth)
             if fired is None:
                 fired = by_truth[truth] = [self.fired(k, p, tuple([bool(truth[g]) for g in used]), chosen)
                                            for p, used in enumerate(orders)]
-            key = tuple([f(lv, ctx) if f is not None else None for f in keys])
-            seen = vector_key(lv, ctx)
             for p, posts in enumerate(fired):
                 for q in posts:
-                    v = memos[q].get(seen)
+                    v = memos[q].get(vector_seen)
                     if v is None:
-                        v = memos[q][seen] = vectors[q](lv, ctx)
+                        v = memos[q][vector_seen] = vectors[q](lv, ctx)
                     out[p].setdefault((q, v, key), chosen)
+        self.stats.readings += len(states) * count
         return out
 
-    def vector_key(self, k: int):
-        """key(lv, ctx): what module k's vectors can tell apart of a reading. They read a
-        distance level only by comparing it (`lower._Lower.test`, as `vector_tests` records),
-        so its levels count by their comparisons' outcomes; other sensors' levels and the
-        context count whole."""
-        parts = []
-        for j in sorted(self.uses[k]):
-            s = self.low.sensors[j]
-            if s["kind"] != "distance":
-                parts.append((j, None))
-                continue
-            tests = self.low.vector_tests.get(k, {})
-            parts.append((j, tuple(tuple(tuple(m.COMPARE[op](level, n) for op, n in sorted(tests.get((j, e), ())))
-                                         for level in range(len(s["levels"]))) for e in range(s["count"]))))
+    def vector_classes(self, k: int):
+        """class(sensor, element, level): what module k's vectors can tell apart of one
+        element's level. They read a distance level only by comparing it (`lower._Lower.test`,
+        as `vector_tests` records), so its levels count by their comparisons' outcomes; other
+        sensors' levels count whole, and so does the context (`assemble`), which is made of them."""
+        tests = self.low.vector_tests.get(k, {})
 
-        def key(lv, ctx):
-            return tuple([lv[j] if outcomes is None else tuple([c[x] for c, x in zip(outcomes, lv[j])])
-                          for j, outcomes in parts]), tuple(ctx)
-        return key
+        def vector_class(j, e, level):
+            if self.low.sensors[j]["kind"] != "distance":
+                return level
+            return tuple(m.COMPARE[op](level, n) for op, n in sorted(tests.get((j, e), ())))
+        return vector_class
 
     def fired(self, k: int, p: int, bits, chosen) -> list[int]:
         """The states module k may be in after a tick in state p whose transitions' guards are
@@ -408,10 +447,22 @@ class _Verifier:
                     new[k] = q
                 yield tuple(new), sorted({e for k in on for e, _, _ in t.EMITS[k][new[k]]})
 
+        # What a tick leads to from (mode after the mode machine, states, done?) does not depend
+        # on the events that were pending: the configurations it gives are all seen after its
+        # first expansion. Each later one is only charged to MAX_STEPS, as if expanded again,
+        # so that the search gives up exactly where it would.
+        expanded = {}
         while frontier:
             mode, states, done, pending = frontier.pop()
             for m2 in sorted(self.mode_chains(mode, pending, states)):
                 decisions.setdefault((m2, states, done), (mode, pending))
+                charged = expanded.get((m2, states, done))
+                if charged is not None:
+                    self.steps += charged
+                    if self.steps > MAX_STEPS:
+                        raise _TooBig("module-state combinations")
+                    continue
+                steps = self.steps
                 for new, emitted in successors(t.MODES_ON[m2], states):
                     for mask in itertools.product((False, True), repeat=len(emitted)):
                         events = {e for e, keep in zip(emitted, mask) if keep}
@@ -423,6 +474,7 @@ class _Verifier:
                             if nxt not in seen:
                                 seen.add(nxt)
                                 frontier.append(nxt)
+                expanded[(m2, states, done)] = self.steps - steps
         self.stats.configurations = len(seen)
         return [(mode, tuple(self.options) if per_module else tuple((q,) for q in states), before)
                 for (mode, states, done), before in sorted(decisions.items(), key=lambda x: (x[0][0], x[0][1] or (), x[0][2]))
@@ -430,11 +482,12 @@ class _Verifier:
 
     # ------------------------------------------------------------ 3. properties
     def property_key(self, prop):
-        """(sensors the verdict reads, key_of(lv, ctx) → what of them matters) for one property."""
+        """(sensors the verdict reads, key_of(lv, ctx) → what of them matters, class(sensor,
+        element, level) → what of one element's level key_of reads) for one property."""
         if isinstance(prop, m.NeverSelects):
             if prop.each is None:
                 fixed = frozenset(self.low.directions.index(d) for d in prop.directions)
-                return frozenset(), (lambda lv, ctx: fixed)
+                return frozenset(), (lambda lv, ctx: fixed), (lambda j, e, level: None)
             k, elements, n, op = self.each_test(prop)
             guarded = self.guarded(prop)
             test, sets = m.COMPARE[op], {}
@@ -447,10 +500,12 @@ class _Verifier:
                 if found is None:
                     found = sets[hits] = frozenset(d for e, hit in zip(elements, hits) if hit for d in guarded[e])
                 return found
-            return frozenset({k}), forbidden
+            selected = frozenset(elements)
+            return frozenset({k}), forbidden, (lambda j, e, level: holds[level] if j == k and e in selected else None)
         sensors, _ = self.low.guard_reads[self.low.property_guards[self.spec.properties.index(prop)]]
         order = sorted(sensors)
-        return frozenset(sensors), (lambda lv, ctx: tuple(lv[s] for s in order))
+        return frozenset(sensors), (lambda lv, ctx: tuple(lv[s] for s in order)), \
+            (lambda j, e, level: level if j in sensors else None)
 
     def candidates(self, i, prop, situations, cap=(None,)):
         """Every combination of module outcomes, in some situation, whose selected direction
@@ -466,7 +521,7 @@ class _Verifier:
 
     def situation_candidates(self, i, prop, mode, options, before, cap):
         t, size = self.t, len(self.low.directions)
-        sensors, rule = self.property_key(prop)
+        sensors, rule, _ = self.keys[i]
         never = isinstance(prop, m.NeverSelects)
         guard = None if never else getattr(t, f"_g{self.low.property_guards[i]}")
         wanted = None if never else frozenset(self.low.directions.index(d) for d in prop.directions)
@@ -491,6 +546,8 @@ class _Verifier:
             if any(not x for x in lists):
                 continue        # d is vetoed (or never forbidden) in every such situation
             lists += [[(None, {}, p) for p in options[k]] for k in off]
+            first = [states[0] for states in options]
+            order = list(on) + off
             for combo in itertools.product(*lists):
                 tried += 1
                 if cap[0] is not None and tried > cap[0]:
@@ -499,9 +556,9 @@ class _Verifier:
                 self.charged += 1
                 if self.charged > MAX_STEPS:
                     raise _TooBig("combinations of module outcomes")
-                pre = [states[0] for states in options]
-                post = list(pre)
-                for k, (key, _, p) in zip(list(on) + off, combo):
+                pre = list(first)
+                post = list(first)
+                for k, (key, _, p) in zip(order, combo):
                     pre[k] = p
                     post[k] = key[0] if key is not None else p
                 chosen = combo[:len(on)]
@@ -758,8 +815,8 @@ class _Verifier:
 
     def breaks(self, never, d, guard, rule, witness, free, post):
         """A full reading (adding the free sensors) under which selecting d breaks the property."""
-        for chosen in self.combinations(free):
-            full = {**witness, **chosen}
+        for chosen in self.combinations(free) if free else ({},):
+            full = {**witness, **chosen} if chosen else witness
             lv, ctx, _ = self.assemble(full)
             if never and d in rule(lv, ctx):
                 return full
@@ -815,13 +872,13 @@ class _Verifier:
     def run(self, arbiter: str | None = None) -> list[Diagnostic]:
         self.arbiter = arbiter or self.t.DEFAULT_ARBITER
         props = list(self.spec.properties)
-        keys = [self.property_key(p) for p in props]
+        self.keys = keys = [self.property_key(p) for p in props]
         self.outcomes, self.projected = {}, {}
         self.stats.represented = sum(self.domain_size(k, reduced=False) for k in range(len(self.spec.modules)))
         for k, low in enumerate(self.low.modules):
             # a module's outcomes carry the property keys only of the sensors it reads itself
-            fns = [rule if sensors & self.uses[k] else None for sensors, rule in keys]
-            for p, outs in enumerate(self.module_outcomes(k, fns)):
+            read = [key if key[0] & self.uses[k] else None for key in keys]
+            for p, outs in enumerate(self.module_outcomes(k, read)):
                 self.outcomes[(k, p)] = outs
                 for i in range(len(props)):
                     merged = {}

@@ -61,9 +61,28 @@ def _environment() -> jinja2.Environment:
     """One per process: the checks render tables.py for every spec they judge."""
     env = jinja2.Environment(loader=jinja2.PackageLoader("pfc.codegen", "templates"),
                              undefined=jinja2.StrictUndefined, trim_blocks=True, lstrip_blocks=True,
-                             keep_trailing_newline=True, autoescape=False)
+                             keep_trailing_newline=True, autoescape=False, bytecode_cache=_template_cache())
     env.filters["py"] = _py
     return env
+
+
+class _QuietCache(jinja2.FileSystemBytecodeCache):
+    """Compiling tables.py.j2 costs 50 - 70 ms of every `pfc check`; jinja2 keeps the result in
+    the temp folder, in a folder of this user's own, keyed by the template's text. A cache that
+    cannot be written (a full disk) is only no cache."""
+
+    def dump_bytecode(self, bucket) -> None:
+        try:
+            super().dump_bytecode(bucket)
+        except OSError:
+            pass
+
+
+def _template_cache():
+    try:
+        return _QuietCache()
+    except (OSError, RuntimeError):   # no temp folder this user can own: compile every time
+        return None
 
 
 def spec_digest(spec: m.Spec, sources: dict[str, str]) -> tuple[str, dict[str, str]]:

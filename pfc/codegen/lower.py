@@ -26,6 +26,9 @@ def angular_distance(a: int, b: int) -> int:
     return min(d, 360 - d)
 
 
+PLUS_CELLS = 4096   # generated code indexes a table of x ⊕ y when it has at most this many cells; else computes
+
+
 @dataclass
 class Lowered:
     spec_name: str                   # the root file's name, for headers and comments
@@ -54,7 +57,7 @@ class Lowered:
     decide: tuple[tuple[int, ...], ...]  # command index per (direction, stride class)
     stop_command: int
     mission: dict | None
-    body: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)   # width, length, track, travel (cm)
+    body: tuple[float, float, float, float]   # width, length, track, travel (cm)
     guards: list[str] = field(default_factory=list)   # Python expressions, by guard number
     guard_reads: list[tuple[frozenset, frozenset]] = field(default_factory=list)  # (sensors, modules)
     property_guards: list[int | None] = field(default_factory=list)  # per spec property
@@ -67,6 +70,16 @@ class Lowered:
     # the same, for the vectors of each module alone: a module's vectors tell apart fewer levels
     # than its guards, and the checks evaluate each vector once per class
     vector_tests: dict[int, dict[tuple[int, int], set]] = field(default_factory=dict)
+
+    @property
+    def rule_sums(self) -> tuple[int, int, int, int] | None:
+        """(x_lo, x_hi, y_lo, y_hi) of a table of x ⊕ y for the vectors' rules, x a potential
+        and y a rule's value; None when it would have more than PLUS_CELLS cells (or no rule)."""
+        values = [value for mod in self.modules for st in mod["states"] for rule in st["rules"] for _, _, value in rule]
+        if not values:
+            return None
+        x_lo, x_hi, y_lo, y_hi = min(self.lo, 0), max(self.hi, 0), min(values + [0]), max(values + [0])
+        return None if (x_hi - x_lo + 1) * (y_hi - y_lo + 1) > PLUS_CELLS else (x_lo, x_hi, y_lo, y_hi)
 
 
 def priority_order(spec: m.Spec, transitions) -> list[int]:

@@ -29,13 +29,12 @@ import re
 import textwrap
 
 from ..runtime.pf import combine, strides_after
-from .lower import Lowered
+from .lower import PLUS_CELLS, Lowered
 
 INDENT = "    "
 LONG_CHAIN = 24     # transitions: more than this and the chain is flat `if`s (a long elif nests in the AST)
 TABLE_STRIDES = 64  # strides within 0 .. this: their successors are one table; else computed
 MAX_ZERO_VARIANTS = 2   # per mode, modules whose ⊕ is skipped when their vector is ZERO (2^n sums written)
-PLUS_CELLS = 4096   # the sums index a table of x ⊕ y when it has at most this many cells; else compute
 
 
 def _py(value) -> str:
