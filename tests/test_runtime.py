@@ -372,3 +372,14 @@ def test_the_levels_a_trace_carries_are_each_distance_sensors_and_no_other_senso
     import paper_before.tables as tables
     from paper_before.tick import distance_levels
     assert distance_levels(tables) == {"dist": {"thresholds": [15, 30, 50], "names": ["danger", "near", "mid", "far"]}}
+
+
+def test_a_sensor_of_more_elements_than_cpython_keeps_small_ints_for_is_read_by_its_count():
+    """The element count is compared by value: 300 from `len()` is another int object than the
+    300 a package's tables hold, as CPython shares only -5 .. 256."""
+    from paper_before import tick
+    count = int("300")                      # made at run time, as a loaded table's would be
+    assert tick.classify("d", [50.0] * 300, count, (15, 30, 50)) == (3,) * 300
+    assert tick.receivers("ir", [None] * 300, count, None) == ((0,) * 300, (None,) * 300)
+    frames = [None] * 299 + [{"beam": "short", "id": 4}]
+    assert tick.receivers("ir", frames, count, None) == ((0,) * 299 + (2,), (None,) * 299 + (4,))

@@ -99,6 +99,12 @@ mode Run initial {
     on Avoid, Lead, Home
 }"""))
 RARE["compass-guard"] = COMPASS_GUARD
+# potentials too wide for a table of x ⊕ y (lower.PLUS_CELLS): tables.py's rules call
+# pf.combine instead
+RARE["wide-potentials"] = _edit(MINI, ("potential -10 .. 10", "potential -3000 .. 3000"),
+                                ("        F GO, B -10, else 0\n",
+                                 "        F GO, B -10, else 0\n        L 2999 when dist[0] >= far\n"
+                                 "        R -2999 when dist[2] <= mid\n        L 5 when dist[1] >= mid\n"))
 # mode transitions held `for N ticks`, each mode's counters from 0 once it is entered: Slow's
 # way out may hold on the very tick Slow is entered, and must then hold 2 ticks more
 RARE["mode-for-ticks"] = _edit(MINI, ("mode Run initial {\n    on Avoid\n}", """mode Run initial {
@@ -199,6 +205,15 @@ def test_random_readings_give_the_engines_decisions(key, tmp_path_factory):
     spec = _spec(key, tmp_path_factory)
     n = 30_000 if key.startswith("specs/") else 2_500
     assert run_random(spec, n, seed=len(key)) >= n
+
+
+def test_the_wide_spec_computes_its_sums_and_the_others_index_tables(tmp_path_factory):
+    """Both ways tables.py's vector rules take ⊕ are among the specs held to step.py above: a
+    table of x ⊕ y for the paper's range, pf.combine past PLUS_CELLS cells."""
+    for key, table in (("wide-potentials", False), ("mini", True), ("specs/quadruped.pf", True)):
+        tables = _pair(_spec(key, tmp_path_factory))[0].TABLES
+        names = set().union(*(f.__code__.co_names for per in tables.VECTORS for f in per))
+        assert ("PLUS" in names, "combine" in names) == (table, not table), key
 
 
 def test_the_random_readings_number_over_100000():
