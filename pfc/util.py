@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import ctypes
 import errno
 import os
 import re
@@ -111,6 +110,8 @@ def remove(path: str) -> None:
 def exchange(a: str, b: str) -> bool:
     """Swap two paths in one step where the system can (Linux's renameat2 RENAME_EXCHANGE), so
     that no moment exists when neither is in place; False where it cannot."""
+    import ctypes               # here: 10 ms of every command's start-up, for compile and deploy only
+
     try:
         renameat2 = ctypes.CDLL(None, use_errno=True).renameat2
     except (OSError, AttributeError):

@@ -607,6 +607,12 @@ def test_a_port_this_user_may_not_open_is_said_with_the_dialout_hint(robot, tmp_
             os.chmod(path, 0o600)
             os.chmod(motors, 0o666)
             command = ["setpriv", "--reuid=65534", "--regid=65534", "--clear-groups", *command]
+            can = subprocess.run(command[:4] + [sys.executable, "-c", "import serial"], cwd=home,
+                                 capture_output=True, text=True, timeout=60)
+            if can.returncode != 0:
+                pytest.fail(f"`nobody` cannot import pyserial from {sys.prefix}: this test runs the controller "
+                            "as another user, so the checkout and its virtual environment must be in folders "
+                            f"others may read (chmod o+rx each folder above it)\n{can.stderr}")
         else:
             os.chmod(path, 0o000)
         done = subprocess.run(command, cwd=home, capture_output=True, text=True, timeout=60,
