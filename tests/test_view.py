@@ -256,6 +256,7 @@ def test_a_robot_log_reads_back_as_ticks_with_the_link(robot_log):
 
 
 def test_replay_plays_a_robot_log_and_seeks_back_and_forth(robot_log):
+    from pfc.sim.trace import read_trace
     log, _ = robot_log
     term = Terminal("pfc-replay-log", " ".join(pfc_command()) + f" replay {log} --at 20; sleep 30")
     try:
@@ -274,8 +275,11 @@ def test_replay_plays_a_robot_log_and_seeks_back_and_forth(robot_log):
         assert "command   Stop" in screen and re.search(r"\d+ +\S+ +Stop +- +watchdog", screen)
         term.keys("[")                                   # 10 s back from the end (6.5 s): the start
         term.wait_for(r"time +0\.0 s   tick 1\b")
-        term.keys("g", "2", "s", "Enter")                # a time
-        screen = term.wait_for(r"time +2\.0 s")
+        term.keys("g", "2", "s", "Enter")                # a time: the last frame at or before it
+        # the log's times are the controller's clock, which a loaded machine makes late: the
+        # frame is read from the log, not assumed to fall at 2.0 s
+        at = [f for f in read_trace(str(log))[1] if f.time_s <= 2.0][-1]
+        term.wait_for(rf"time +{at.time_s:.1f} s   tick {at.tick}\b")
         term.keys("q")
     finally:
         term.close()
