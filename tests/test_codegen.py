@@ -348,3 +348,20 @@ def test_the_templates_render_alike_with_their_cache_cold_warm_and_unwritable(tm
         raise RuntimeError("Cannot determine safe temp directory.")
     monkeypatch.setattr(jinja2.FileSystemBytecodeCache, "_get_default_cache_dir", unsafe)
     assert codegen._template_cache() is None
+
+
+@pytest.mark.parametrize("name", ["quadruped.pf", "hexapod.pf", "wheeled.pf"])
+def test_the_comparisons_recorded_for_each_modules_vectors_are_those_its_vector_code_makes(name):
+    """`Lowered.vector_tests` (what the checks tell a module's vectors' readings apart by) is
+    exactly the set of `lv[sensor][element] op n` in the module's vector functions of the
+    rendered tables.py: none missing (the checks would be unsound), none of its guards' (the
+    checks would evaluate each vector more often than they need)."""
+    from pfc.codegen.lower import lower
+    loaded = load(str(ROOT / "specs" / name))
+    low = lower(loaded.spec)
+    text = render(loaded.spec, loaded.sources, "pkg")["tables.py"]
+    found = {}
+    for k, body in re.findall(r"(?ms)^def _v(\d+)_\d+\(lv, ctx\):(.*?)^    return tuple\(v\)", text):
+        for s, e, op, n in re.findall(r"lv\[(\d+)\]\[(\d+)\] (<=|>=|<|>|==|!=) (\d+)", body):
+            found.setdefault(int(k), {}).setdefault((int(s), int(e)), set()).add((op, int(n)))
+    assert found and low.vector_tests == found

@@ -230,6 +230,12 @@ def test_a_frame_made_by_another_mapping_type_reads_as_the_same_frame_in_a_dict(
             assert decided(OrderedDict(beam=beam, id=other)) == nothing, (beam, other)
         mine = decided(OrderedDict(beam=beam, id=2))
         assert mine == decided({"beam": beam, "id": 2}) and mine != nothing, beam
+    # IDs compared by value: 300 read from a frame is another int object than the route's 300
+    route = {"route": [1, int("300")], "bearings": {"1-300": 0}}
+    for beam in ("wide", "short"):
+        seen = [None, None, None, OrderedDict(beam=beam, id=int("300")), None, None, None]
+        assert Controller(route).step(reading(ir=seen)).to_dict() != \
+            Controller(route).step(reading(ir=NOTHING)).to_dict(), beam
 
 
 # ---------------------------------------------------------------- differential test
