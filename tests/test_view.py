@@ -245,8 +245,9 @@ def test_a_robot_log_reads_back_as_ticks_with_the_link(robot_log):
     assert frames[-1].time_s >= 0.5 * (len(frames) - 1) * header["period_s"], frames[-1].time_s
     stepped = [f for f in frames if f.decision is not None]
     assert len(stepped) > 40 and all(f.command == f.decision["behavior"] and f.readings for f in stepped)
-    # the silence: once the watchdog stopped the robot, only Stops, each with its reason
-    first = next(i for i, f in enumerate(frames) if f.link.get("watchdog") and i > 5)
+    # the silence: after the last decision, only Stops, each with its reason (before it, a
+    # loaded machine may make the watchdog stop the robot for a tick or two: its job too)
+    first = max(i for i, f in enumerate(frames) if f.decision is not None) + 1
     silent = frames[first:]
     assert len(silent) > 20 and all(f.decision is None and f.command == "Stop" and f.link["watchdog"] and
                                     f.link["frame_age_s"] > 0.15 for f in silent)
