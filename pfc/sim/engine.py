@@ -27,11 +27,13 @@ import tempfile
 from dataclasses import dataclass
 
 from ..runtime.tick import distance_levels
-from .geometry import Grid, body_point, boxed_within, cast_rays, clearance, direction, footprint_hits, point_segment
+from .geometry import Grid, body_point, boxed_within, cast_rays, clearance, direction, footprint_hits, point_segment, tenths
 from .world import World
 
 MARGIN = 20.0      # cm the robot may move before the nearby walls are looked up again
 WEDGED_S = 5.0     # blocked in every tick for this long: the robot is wedged and the run ends
+TWOPI = 2.0 * math.pi   # random.py's own constant, for `gauss`
+_sqrt, _log, _cos, _sin = math.sqrt, math.log, math.cos, math.sin
 CACHED_PACKAGES = 256   # compiled specs kept in the cache, about 180 kB each: a tune makes one a candidate
 METRIC_KEYS = ("reached_goal", "time_s", "ticks", "collisions", "path_length_cm", "min_clearance_cm",
                "reversals", "final_mode", "seed", "arbiter", "blocked_ticks", "outcome")
@@ -109,6 +111,7 @@ class Simulation:
         self.world = world
         self.seed = seed
         self.rng = random.Random(seed)
+        self._spare = None      # the second half of `gauss`'s last pair
         self.profile = profile
         mission = mission if mission is not None else world.mission or None
         self.controller = package.Controller(mission, arbiter)
@@ -118,8 +121,8 @@ class Simulation:
             recorder.begin(package, mission)
         self.arbiter = self.controller.arbiter
         self.grid = Grid(world.segments)
-        self.x, self.y = world.start
-        self.heading = world.heading % 360
+        self.x, self.y = float(world.start[0]), float(world.start[1])     # floats, as compiled
+        self.heading = float(world.heading % 360)
         self.period = t.PERIOD_MS / 1000.0
         self.footprint = footprint_of(t)
         self.track, self.travel = t.BODY[2], t.BODY[3]
@@ -141,6 +144,7 @@ class Simulation:
         # a list given: one (x, y, heading, mode, collided) per tick is appended, for a picture
         self.record = record
         self._ranges = [r or profile.distance_range for r in t.SENSOR_RANGES]
+        self._landmarks = [(*lm.at, lm.wide_radius, lm.short_radius, lm.id) for lm in world.landmarks]
         self._command = {name: i for i, name in enumerate(t.COMMANDS)}
         self._mounts = [[direction(a) for a in mounts] for mounts in t.SENSOR_MOUNTS]
         self._origins = [origins or [(0.0, 0.0)] * len(mounts)
@@ -156,23 +160,46 @@ class Simulation:
         self._near_radius = max(sight, self.reach) + 1 + 1.5 * MARGIN
         self._clearance(self.nearby())
 
+    # ------------------------------------------------------------ noise
+    def gauss(self, sigma: float) -> float:
+        """A normal deviate of mean 0, as `random.Random.gauss(0, sigma)` draws it: the same
+        Box-Muller pair from the same `random()` calls, its second half kept for the next call.
+        Here so that the compiled simulator draws one without a call into random.py;
+        tests/test_compiled.py holds the two to each other."""
+        z = self._spare
+        if z is None:
+            draw = self.rng.random
+            x2pi: float = draw() * TWOPI
+            g2rad: float = _sqrt(-2.0 * _log(1.0 - draw()))
+            z = _cos(x2pi) * g2rad
+            self._spare = _sin(x2pi) * g2rad
+        else:
+            self._spare = None
+        return 0 + z * sigma
+
     # ------------------------------------------------------------ sensors
     def readings(self, near) -> dict:
-        t, p, rng = self.t, self.profile, self.rng
+        t, p = self.t, self.profile
         out = {}
-        front = direction(self.heading)
-        hs, hc = front                            # sin, cos of the heading, once per tick
-        x, y = self.x, self.y
+        hs: float
+        hc: float
+        hs, hc = front = direction(self.heading)      # sin, cos of the heading, once per tick
+        x: float = self.x
+        y: float = self.y
+        bx: float
+        by: float
+        ms: float
+        mc: float
         for k, (name, kind, count, _, _) in enumerate(t.SENSORS):
             if kind == "distance":
                 lo, hi = self._ranges[k]
-                # each ray starts at its sensor and points along heading - mount (angle-difference
-                # formulas)
-                rays = [(*body_point(x, y, front, bx, by), hs * mc - hc * ms, hc * mc + hs * ms)
+                # each ray starts at its sensor (`body_point`) and points along heading - mount
+                # (angle-difference formulas)
+                rays = [(x + hs * bx - hc * by, y + hc * bx + hs * by, hs * mc - hc * ms, hc * mc + hs * ms)
                         for bx, by, ms, mc in self._rays[k]]
                 out[name] = self.distance_readings(cast_rays(near, rays, hi + 1, x, y, self._spread), lo, hi)
             elif kind == "compass":
-                h = (self.heading + rng.gauss(0, p.compass_noise_deg)) % 360
+                h = (self.heading + self.gauss(p.compass_noise_deg)) % 360
                 step = t.SENSOR_RESOLUTIONS[k]
                 out[name] = (round(h / step) * step) % 360 if step else round(h, 1)
             else:
@@ -185,73 +212,96 @@ class Simulation:
 
     def distance_readings(self, distances, lo: float, hi: float) -> list[float]:
         """`distance_reading` of each true distance, in order (one call per sensor, not per ray)."""
-        top, noise, gauss = hi + 1, self.profile.distance_noise, self.rng.gauss
+        top: float = float(hi + 1)           # a float in Python as it is compiled
+        noise: float = self.profile.distance_noise
+        a: float
+        b: float
+        c: float
+        a, b, c = self.profile.count_curve
+        d: float
+        above: float
+        gauss = self.gauss
         out = []
         for d in distances:
             if d > hi:
-                out.append(float(top))
+                out.append(top)
                 continue
             if d < lo:
                 # fold-back: the count above `a` falls in proportion from its value at `lo` to 0 at
                 # contact, and the calibration reads that count as a distance beyond `lo`
-                a, b, c = self.profile.count_curve
                 above = b / (lo + c) * d / lo
                 if above <= 0 or b / above - c > hi:
-                    out.append(float(top))
+                    out.append(top)
                     continue
                 d = b / above - c
-            d *= 1 + gauss(0, noise)
-            out.append(round(min(max(d, 0.0), top), 1))
+            d *= 1 + gauss(noise)
+            out.append(tenths(min(max(d, 0.0), top)))
         return out
 
     def receivers(self, mounts, origins, front):
         """Per receiver: None, or every landmark whose coded frame it received this period (one
         dict, or a list of them when it received several); the controller picks the leg's."""
-        p, rng = self.profile, self.rng
-        x0, y0, reach = self.x, self.y, self.reach
-        near = [lm for lm in self.world.landmarks
-                if math.hypot(lm.at[0] - x0, lm.at[1] - y0) <= lm.wide_radius + reach]
+        x0: float = self.x
+        y0: float = self.y
+        reach: float = self.reach
+        lx: float
+        ly: float
+        wide: float
+        short: float
+        near = [lm for lm in self._landmarks if math.hypot(lm[0] - x0, lm[1] - y0) <= lm[2] + reach]
         if not near:
             return [None] * len(mounts)     # out of every receiver's reach: the common case
+        p, draw = self.profile, self.rng.random
+        half_fov: float = p.receiver_fov_deg / 2
+        dropout: float = p.frame_dropout
+        heading: float = self.heading
+        x: float
+        y: float
+        d: float
+        off: float
         seen = [[] for _ in mounts]
-        for lm in near:
+        for lx, ly, wide, short, id_ in near:
             for i, a in enumerate(mounts):
-                x, y = body_point(self.x, self.y, front, *origins[i]) if origins else (self.x, self.y)
-                d = math.hypot(lm.at[0] - x, lm.at[1] - y)
-                if d > lm.wide_radius:
+                x, y = body_point(x0, y0, front, *origins[i]) if origins else (x0, y0)
+                d = math.hypot(lx - x, ly - y)
+                if d > wide:
                     continue
-                bearing = math.degrees(math.atan2(lm.at[0] - x, lm.at[1] - y))
-                off = abs(((self.heading - bearing) % 360 - a + 180) % 360 - 180)
-                if d <= lm.short_radius / 2:
+                bearing = math.degrees(math.atan2(lx - x, ly - y))
+                off = abs(((heading - bearing) % 360 - a + 180) % 360 - 180)
+                if d <= short / 2:
                     beam = "short"                            # straight below: every receiver
-                elif d <= lm.short_radius and off <= 90:
+                elif d <= short and off <= 90:
                     beam = "short"
-                elif off <= p.receiver_fov_deg / 2:
+                elif off <= half_fov:
                     beam = "wide"
                 else:
                     continue
-                if rng.random() >= p.frame_dropout:           # a whole coded frame came through
-                    seen[i].append({"beam": beam, "id": lm.id})
+                if draw() >= dropout:                         # a whole coded frame came through
+                    seen[i].append({"beam": beam, "id": id_})
         return [None if not s else s[0] if len(s) == 1 else s for s in seen]
 
     # ------------------------------------------------------------ locomotion
-    def motion(self, command: int, strides):
+    def motion(self, command, strides):
         """The commanded pose after one period, and its travel (cm): None for a stop."""
-        t, p, rng = self.t, self.profile, self.rng
-        kind, way, yaw = t.GAITS[command]
-        left, right = strides
+        kind, way, yaw = self.t.GAITS[command]
+        slip: float = self.profile.slip
+        travel: float
+        turn: float
         if kind == "crawl":
+            left, right = strides
             sign = 1 if way == "forward" else -1
-            dl = sign * self.travel * left * (1 + rng.gauss(0, p.slip))
-            dr = sign * self.travel * right * (1 + rng.gauss(0, p.slip))
+            dl: float = sign * self.travel * left * (1 + self.gauss(slip))
+            dr: float = sign * self.travel * right * (1 + self.gauss(slip))
             travel = (dl + dr) / 2
             turn = math.degrees((dr - dl) / self.track)       # the longer side is the outside
         elif kind == "rotate":
             travel = 0.0
-            turn = (yaw if way == "left" else -yaw) * (1 + rng.gauss(0, p.slip))
+            turn = (yaw if way == "left" else -yaw) * (1 + self.gauss(slip))
         else:
             return None
-        heading = (self.heading - turn) % 360                 # counter-clockwise turn, compass clockwise
+        heading: float = (self.heading - turn) % 360          # counter-clockwise turn, compass clockwise
+        dx: float
+        dy: float
         dx, dy = direction(self.heading - turn / 2)           # along the chord of the arc
         return self.x + dx * travel, self.y + dy * travel, heading, travel
 
@@ -259,7 +309,7 @@ class Simulation:
         w = self.world
         return footprint_hits(near, w.obstacles, x, y, heading, self.footprint, None, w.obstacle_boxes)
 
-    def move(self, command: int, strides, near) -> None:
+    def move(self, command, strides, near) -> None:
         target = self.motion(command, strides)
         self.blocked = False
         if target is None:
@@ -278,7 +328,7 @@ class Simulation:
             self.last_move = bearing
             self.path += abs(travel)
             self.x, self.y = x, y
-            self.trail.append((round(x, 1), round(y, 1)))
+            self.trail.append((tenths(x), tenths(y)))
 
     def resolve(self, near, x1, y1, h1):
         """The pose contact leaves of a motion to (x1, y1, h1) that overlaps an obstacle."""
@@ -356,7 +406,7 @@ class Simulation:
         if pose != (self.x, self.y, self.heading):
             self._clearance(near)
         if self.record is not None:
-            self.record.append((round(self.x, 1), round(self.y, 1), round(self.heading, 1), d.mode,
+            self.record.append((tenths(self.x), tenths(self.y), tenths(self.heading), d.mode,
                                 self.collisions > collisions))
         return readings, d
 

@@ -15,6 +15,20 @@ def direction(bearing: float) -> tuple[float, float]:
     return math.sin(r), math.cos(r)
 
 
+def tenths(v: float) -> float:
+    """`round(v, 1)`, the very same float, without the decimal conversion round() makes (a
+    third of a distance reading's cost). v * 10 is within half an ulp of the exact product, so
+    away from a tie its nearest whole number is the one round() finds, and n / 10 is the float
+    nearest n tenths, as round()'s is. Ties, zero (round() keeps its sign), huge values and
+    NaN go to round() itself."""
+    y: float = v * 10
+    t: float = y + 0.5
+    n: float = t - t % 1.0                      # floor(t): no call
+    if -1e9 < y < 1e9 and n != 0 and abs(abs(y - n) - 0.5) > 1e-6:
+        return n / 10
+    return round(v, 1)
+
+
 class Grid:
     """Segments bucketed by the cells their bounding boxes touch."""
 
@@ -42,13 +56,27 @@ def cast_rays(segments, rays, max_range: float, x: float, y: float, spread: floa
     first segment it meets, or `max_range` when none is nearer; one pass over the segments
     serves every ray. Every origin lies within `spread` of (x, y): the segments wholly out of
     reach of that disc along an axis are skipped."""
+    x0: float
+    y0: float
+    x1: float
+    y1: float
+    ox: float
+    oy: float
+    dx: float
+    dy: float
+    denom: float
+    qx: float
+    qy: float
+    t: float
+    u: float
     best = [max_range] * len(rays)
-    r = max_range + spread
+    r: float = max_range + spread
     for x0, y0, x1, y1 in segments:
         if (x0 - x > r and x1 - x > r) or (x - x0 > r and x - x1 > r) or \
                 (y0 - y > r and y1 - y > r) or (y - y0 > r and y - y1 > r):
             continue                    # wholly out of reach along an axis: no ray can meet it sooner
-        ex, ey = x1 - x0, y1 - y0
+        ex: float = x1 - x0
+        ey: float = y1 - y0
         for i, (ox, oy, dx, dy) in enumerate(rays):
             denom = dx * ey - dy * ex
             if denom == 0:
@@ -122,18 +150,43 @@ def boxed_within(segments, x: float, y: float, r: float) -> list:
 
 def footprint_hits(segments, obstacles, x: float, y: float, heading: float, size, front=None, boxes=()) -> bool:
     """Does the footprint at this pose touch a segment, or sit inside an obstacle? `boxes`, the
-    obstacles' bounding boxes if given, spare testing the obstacles far from the centre."""
-    reach = math.hypot(*size) / 2               # no segment farther than this from the centre can touch
+    obstacles' bounding boxes if given, spare testing the obstacles far from the centre.
+
+    The footprint's corners, the even-odd test of a segment's ends against them (`inside`) and
+    the crossing test of its edges (`segments_cross`) are written out here on plain floats:
+    this runs once or more every tick."""
+    w: float
+    length: float
+    w, length = size
+    reach: float = math.hypot(w, length) / 2     # no segment farther than this from the centre can touch
     close = boxed_within(segments, x, y, reach)
     if not close:
         return _inside_any(x, y, obstacles, boxes)
     box = corners(x, y, heading, size, front)
     edges = list(zip(box, box[1:] + box[:1]))
+    x0: float
+    y0: float
+    x1: float
+    y1: float
+    ax: float
+    ay: float
+    bx: float
+    by: float
+    px: float
+    py: float
     for x0, y0, x1, y1 in close:
-        if inside(x0, y0, box) or inside(x1, y1, box):
-            return True
-        for a, b in edges:
-            if segments_cross(a, b, (x0, y0), (x1, y1)):
+        for px, py in ((x0, y0), (x1, y1)):         # an end inside the footprint (`inside`)
+            hit = False
+            for (ax, ay), (bx, by) in edges:
+                if (ay > py) != (by > py) and px < ax + (py - ay) * (bx - ax) / (by - ay):
+                    hit = not hit
+            if hit:
+                return True
+        for (ax, ay), (bx, by) in edges:          # an edge crossing it (`segments_cross`)
+            if ((x1 - x0) * (ay - y0) - (y1 - y0) * (ax - x0) > 0) != \
+                    ((x1 - x0) * (by - y0) - (y1 - y0) * (bx - x0) > 0) and \
+                    ((bx - ax) * (y0 - ay) - (by - ay) * (x0 - ax) > 0) != \
+                    ((bx - ax) * (y1 - ay) - (by - ay) * (x1 - ax) > 0):
                 return True
     return _inside_any(x, y, obstacles, boxes)
 
