@@ -9,7 +9,7 @@ missing, or the build fails, pfc installs without them and runs the same code in
 source has changed since it was built, so an edit is never hidden by a stale build.
 """
 
-import hashlib
+import importlib.util
 import json
 import os
 import sys
@@ -19,6 +19,14 @@ from setuptools.command.build_ext import build_ext
 
 COMPILED = ["pfc/sim/geometry.py", "pfc/sim/engine.py"]
 ROOT = os.path.dirname(os.path.abspath(__file__))
+
+
+def source_digest(path: str) -> str:
+    """pfc/sim/digest.py's, loaded by its path: pfc cannot be imported before it is built."""
+    spec = importlib.util.spec_from_file_location("pfc_sim_digest", os.path.join(ROOT, "pfc", "sim", "digest.py"))
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module.source_digest(path)
 
 
 class optional_build_ext(build_ext):
@@ -43,8 +51,7 @@ class optional_build_ext(build_ext):
         print(f"pfc: the simulator is not compiled ({error}); it runs interpreted", file=sys.stderr)
 
     def _record(self):
-        digests = {os.path.basename(p)[:-3]: hashlib.sha256(open(os.path.join(ROOT, p), "rb").read()).hexdigest()
-                   for p in COMPILED}
+        digests = {os.path.basename(p)[:-3]: source_digest(os.path.join(ROOT, p)) for p in COMPILED}
         for folder in {os.path.dirname(self.get_ext_fullpath(e.name)) for e in self.extensions}:
             with open(os.path.join(folder, "compiled.json"), "w") as f:
                 json.dump(digests, f, indent=1, sort_keys=True)

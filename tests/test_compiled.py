@@ -91,6 +91,11 @@ def test_an_edited_source_runs_instead_of_its_stale_extension(tmp_path):
     stale = run_python(WHICH + "; print(e.EDITED)", pure=False, path=str(tmp_path)).split()
     assert stale[0] == "geometry" and stale[1].endswith("engine.py") and stale[-1] == "True"
     assert not stale[2].endswith(".py")                 # geometry's extension is still current
+    # geometry edited: engine's extension calls geometry's compiled functions, so both run from source
+    with open(copy / "sim" / "geometry.py", "a") as f:
+        f.write("\nEDITED = True\n")
+    both = run_python(WHICH, pure=False, path=str(tmp_path)).split()
+    assert both[0] == "-" and both[1].endswith("engine.py") and both[2].endswith("geometry.py")
     # no record of the build at all: nothing can be trusted, every module from its source
     (copy / "sim" / "compiled.json").unlink()
     assert run_python(WHICH, pure=False, path=str(tmp_path)).split()[0] == "-"
@@ -115,3 +120,40 @@ def test_the_simulators_gauss_is_the_standard_librarys(seed, sigmas):
     reference = random.Random(seed)
     assert [sim.gauss(s) for s in sigmas] == [reference.gauss(0, s) for s in sigmas]
     assert sim.rng.random() == reference.random()          # and the two streams stay in step
+
+
+# ---------------------------------------------------------------- the kernel's shortcuts, each
+# against what it stands for
+
+finite = st.floats(allow_nan=False, allow_infinity=False)
+
+
+@settings(max_examples=3000, deadline=None)
+@given(st.one_of(finite, st.floats(-2000, 2000), st.integers(-40000, 40000).map(lambda n: n / 20),
+                 st.integers(-40000, 40000).map(lambda n: n / 100), st.sampled_from(
+                     [0.05, 0.15, 0.25, 2.675, -0.04, -0.05, 0.0, -0.0, 81.0, 80.95, 1e300, 5e-324,
+                      float("nan"), float("inf"), -float("inf"), 123456789.05, 1e9, -1e9])))
+def test_tenths_is_round_to_one_digit_to_the_last_bit(v):
+    assert repr(geometry.tenths(v)) == repr(round(v, 1))          # repr: the sign of zero, NaN
+
+
+segment = st.tuples(*[st.floats(-300, 1300, allow_nan=False)] * 4)
+
+
+@settings(max_examples=300, deadline=None)
+@given(segments=st.lists(segment, min_size=1, max_size=40), x=st.floats(-400, 1400), y=st.floats(-400, 1400),
+       radius=st.floats(0, 400), cell=st.sampled_from([20.0, 50.0, 137.0]))
+def test_the_grids_two_lookups_find_the_same_segments(segments, x, y, radius, cell):
+    grid = geometry.Grid(segments, cell)
+    # the cells of the square around (x, y), as the grid buckets them; then the spans' way
+    by_cells = set()
+    for cx in range(int((x - radius) // cell), int((x + radius) // cell) + 1):
+        for cy in range(int((y - radius) // cell), int((y + radius) // cell) + 1):
+            by_cells.update(grid.cells.get((cx, cy), ()))
+    expected = [segments[i] for i in sorted(by_cells)]
+    assert grid.near(x, y, radius) == expected
+    # and what it is for: every segment within `radius` is among them
+    assert all(s in expected for s in segments if geometry.point_segment(x, y, *s) <= radius)
+    grid.segments = grid.segments + [(1e6, 1e6, 1e6, 1e6)] * 2000     # more segments than cells:
+    grid.spans = grid.spans + [(10**9,) * 4] * 2000                   # the other path, same answer
+    assert grid.near(x, y, radius) == expected

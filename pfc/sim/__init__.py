@@ -2,17 +2,19 @@
 
 `geometry` and `engine` are compiled by Cython when pfc is installed on a machine that can
 (setup.py), from these very sources. `COMPILED` names the modules that run compiled. A module
-whose source has changed since its extension was built runs from the source, and so does every
-module when the environment sets `PFC_PURE_PYTHON`: an edit is never hidden by a stale build,
-and the two can be held to each other (tests/test_compiled.py).
+whose source has changed since its extension was built runs from the source, and so do the
+modules after it in `KERNEL`; every module does when the environment sets `PFC_PURE_PYTHON`.
+So an edit is never hidden by a stale build, and the two builds can be held to each other
+(tests/test_compiled.py).
 """
 
-import hashlib
 import importlib.machinery
 import importlib.util
 import json
 import os
 import sys
+
+from .digest import source_digest
 
 _HERE = os.path.dirname(os.path.abspath(__file__))
 KERNEL = ("geometry", "engine")      # in import order: engine imports geometry
@@ -24,17 +26,20 @@ def _load_kernel() -> tuple[str, ...]:
             built = json.load(f)
     except (OSError, ValueError):
         built = {}
+    # once one module runs from its source, so do those after it: engine's extension calls
+    # geometry's compiled functions directly, and cannot import a geometry that is not compiled
     pure = bool(os.environ.get("PFC_PURE_PYTHON"))
     compiled = []
     for name in KERNEL:
         if not any(os.path.exists(os.path.join(_HERE, name + s)) for s in importlib.machinery.EXTENSION_SUFFIXES):
+            pure = True
             continue                                   # not built: the source is what imports
         source = os.path.join(_HERE, name + ".py")
-        with open(source, "rb") as f:
-            current = hashlib.sha256(f.read()).hexdigest() == built.get(name)
+        current = source_digest(source) == built.get(name)
         if current and not pure:
             compiled.append(name)
             continue
+        pure = True
         # the source, under the module's own name, before anything can import the extension
         spec = importlib.util.spec_from_file_location(f"{__name__}.{name}", source)
         module = importlib.util.module_from_spec(spec)

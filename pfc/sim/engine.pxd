@@ -4,9 +4,11 @@
 # before. A field added to Simulation.__init__ must be declared here too, or the compiled class
 # refuses it (tests/test_compiled.py runs both builds).
 
+from pfc.sim.geometry cimport boxed_within, cast_rays, clearance, direction, footprint_hits, point_segment, tenths
+
 cdef class Simulation:
     cdef public object pkg, t, world, seed, rng, profile, controller, recorder, arbiter, grid
-    cdef public object footprint, last_move, decision, trail, record, _spare
+    cdef public object footprint, last_move, decision, trail, record, _spare, _random
     cdef public double x, y, heading, period, track, travel, reach, path, min_clear
     cdef public long ticks, collisions, blocked_ticks, blocked_run, wedged_after, reversals
     cdef public bint in_contact, blocked, wedged
@@ -28,3 +30,6 @@ cdef class Simulation:
     cpdef list nearby(self)
     cpdef contact(self, near)
     cpdef _clearance(self, near)
+
+# constants as C doubles
+cdef double TWOPI, DEGREES

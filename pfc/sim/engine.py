@@ -34,6 +34,7 @@ MARGIN = 20.0      # cm the robot may move before the nearby walls are looked up
 WEDGED_S = 5.0     # blocked in every tick for this long: the robot is wedged and the run ends
 TWOPI = 2.0 * math.pi   # random.py's own constant, for `gauss`
 _sqrt, _log, _cos, _sin = math.sqrt, math.log, math.cos, math.sin
+DEGREES = 180.0 / math.pi      # what math.degrees multiplies by
 CACHED_PACKAGES = 256   # compiled specs kept in the cache, about 180 kB each: a tune makes one a candidate
 METRIC_KEYS = ("reached_goal", "time_s", "ticks", "collisions", "path_length_cm", "min_clearance_cm",
                "reversals", "final_mode", "seed", "arbiter", "blocked_ticks", "outcome")
@@ -112,6 +113,7 @@ class Simulation:
         self.seed = seed
         self.rng = random.Random(seed)
         self._spare = None      # the second half of `gauss`'s last pair
+        self._random = self.rng.random
         self.profile = profile
         mission = mission if mission is not None else world.mission or None
         self.controller = package.Controller(mission, arbiter)
@@ -166,14 +168,17 @@ class Simulation:
         Box-Muller pair from the same `random()` calls, its second half kept for the next call.
         Here so that the compiled simulator draws one without a call into random.py;
         tests/test_compiled.py holds the two to each other."""
-        z = self._spare
-        if z is None:
-            draw = self.rng.random
+        z: float
+        if self._spare is None:
+            draw = self._random
             x2pi: float = draw() * TWOPI
             g2rad: float = _sqrt(-2.0 * _log(1.0 - draw()))
-            z = _cos(x2pi) * g2rad
-            self._spare = _sin(x2pi) * g2rad
+            cos: float = _cos(x2pi)
+            sin: float = _sin(x2pi)
+            z = cos * g2rad
+            self._spare = sin * g2rad
         else:
+            z = self._spare
             self._spare = None
         return 0 + z * sigma
 
@@ -181,23 +186,14 @@ class Simulation:
     def readings(self, near) -> dict:
         t, p = self.t, self.profile
         out = {}
-        hs: float
-        hc: float
-        hs, hc = front = direction(self.heading)      # sin, cos of the heading, once per tick
+        front = direction(self.heading)               # sin, cos of the heading, once per tick
         x: float = self.x
         y: float = self.y
-        bx: float
-        by: float
-        ms: float
-        mc: float
         for k, (name, kind, count, _, _) in enumerate(t.SENSORS):
             if kind == "distance":
                 lo, hi = self._ranges[k]
-                # each ray starts at its sensor (`body_point`) and points along heading - mount
-                # (angle-difference formulas)
-                rays = [(x + hs * bx - hc * by, y + hc * bx + hs * by, hs * mc - hc * ms, hc * mc + hs * ms)
-                        for bx, by, ms, mc in self._rays[k]]
-                out[name] = self.distance_readings(cast_rays(near, rays, hi + 1, x, y, self._spread), lo, hi)
+                distances = cast_rays(near, self._rays[k], hi + 1, x, y, front, self._spread)
+                out[name] = self.distance_readings(distances, lo, hi)
             elif kind == "compass":
                 h = (self.heading + self.gauss(p.compass_noise_deg)) % 360
                 step = t.SENSOR_RESOLUTIONS[k]
@@ -220,7 +216,6 @@ class Simulation:
         a, b, c = self.profile.count_curve
         d: float
         above: float
-        gauss = self.gauss
         out = []
         for d in distances:
             if d > hi:
@@ -234,7 +229,7 @@ class Simulation:
                     out.append(top)
                     continue
                 d = b / above - c
-            d *= 1 + gauss(noise)
+            d *= 1 + self.gauss(noise)
             out.append(tenths(min(max(d, 0.0), top)))
         return out
 
@@ -248,25 +243,40 @@ class Simulation:
         ly: float
         wide: float
         short: float
-        near = [lm for lm in self._landmarks if math.hypot(lm[0] - x0, lm[1] - y0) <= lm[2] + reach]
+        near = []
+        for lm in self._landmarks:
+            lx, ly, wide = lm[0], lm[1], lm[2]
+            if math.hypot(lx - x0, ly - y0) <= wide + reach:
+                near.append(lm)
         if not near:
             return [None] * len(mounts)     # out of every receiver's reach: the common case
-        p, draw = self.profile, self.rng.random
+        p, draw = self.profile, self._random
         half_fov: float = p.receiver_fov_deg / 2
         dropout: float = p.frame_dropout
         heading: float = self.heading
+        fx: float
+        fy: float
+        fx, fy = front
+        bx: float
+        by: float
         x: float
         y: float
+        a: float
         d: float
         off: float
         seen = [[] for _ in mounts]
         for lx, ly, wide, short, id_ in near:
             for i, a in enumerate(mounts):
-                x, y = body_point(x0, y0, front, *origins[i]) if origins else (x0, y0)
+                if origins:
+                    bx, by = origins[i]
+                    x, y = x0 + fx * bx - fy * by, y0 + fy * bx + fx * by       # `body_point`
+                else:
+                    x, y = x0, y0
                 d = math.hypot(lx - x, ly - y)
                 if d > wide:
                     continue
-                bearing = math.degrees(math.atan2(lx - x, ly - y))
+                bearing: float = math.atan2(lx - x, ly - y)
+                bearing *= DEGREES                            # `math.degrees`
                 off = abs(((heading - bearing) % 360 - a + 180) % 360 - 180)
                 if d <= short / 2:
                     beam = "short"                            # straight below: every receiver
@@ -288,12 +298,14 @@ class Simulation:
         travel: float
         turn: float
         if kind == "crawl":
+            left: float
+            right: float
             left, right = strides
-            sign = 1 if way == "forward" else -1
+            sign: float = 1.0 if way == "forward" else -1.0
             dl: float = sign * self.travel * left * (1 + self.gauss(slip))
             dr: float = sign * self.travel * right * (1 + self.gauss(slip))
             travel = (dl + dr) / 2
-            turn = math.degrees((dr - dl) / self.track)       # the longer side is the outside
+            turn = (dr - dl) / self.track * DEGREES           # the longer side is the outside
         elif kind == "rotate":
             travel = 0.0
             turn = (yaw if way == "left" else -yaw) * (1 + self.gauss(slip))

@@ -10,8 +10,11 @@ from __future__ import annotations
 import math
 
 
+RADIANS = math.pi / 180.0       # what math.radians multiplies by
+
+
 def direction(bearing: float) -> tuple[float, float]:
-    r = math.radians(bearing)
+    r: float = bearing * RADIANS
     return math.sin(r), math.cos(r)
 
 
@@ -36,30 +39,48 @@ class Grid:
         self.cell = cell
         self.cells: dict[tuple[int, int], list[int]] = {}
         self.segments = list(segments)
+        self.spans = []           # per segment, the cells it is bucketed in: (x0, y0, x1, y1)
         for i, (x0, y0, x1, y1) in enumerate(self.segments):
-            for cx in range(int(min(x0, x1) // cell), int(max(x0, x1) // cell) + 1):
-                for cy in range(int(min(y0, y1) // cell), int(max(y0, y1) // cell) + 1):
+            span = (int(min(x0, x1) // cell), int(min(y0, y1) // cell), int(max(x0, x1) // cell),
+                    int(max(y0, y1) // cell))
+            self.spans.append(span)
+            for cx in range(span[0], span[2] + 1):
+                for cy in range(span[1], span[3] + 1):
                     self.cells.setdefault((cx, cy), []).append(i)
 
     def near(self, x: float, y: float, radius: float):
-        """Segments that may lie within `radius` of (x, y), each once, in a fixed order."""
+        """Segments that may lie within `radius` of (x, y), each once, in a fixed order: those
+        bucketed in a cell of the square around it. Where that square has more cells than the
+        world has segments, each segment's span of cells is tested instead: the same list."""
         c = self.cell
+        lo_x, lo_y = int((x - radius) // c), int((y - radius) // c)
+        hi_x, hi_y = int((x + radius) // c), int((y + radius) // c)
+        if (hi_x - lo_x + 1) * (hi_y - lo_y + 1) >= len(self.segments):
+            return [s for s, (a, b, e, f) in zip(self.segments, self.spans)
+                    if a <= hi_x and e >= lo_x and b <= hi_y and f >= lo_y]
         found = set()
-        for cx in range(int((x - radius) // c), int((x + radius) // c) + 1):
-            for cy in range(int((y - radius) // c), int((y + radius) // c) + 1):
+        for cx in range(lo_x, hi_x + 1):
+            for cy in range(lo_y, hi_y + 1):
                 found.update(self.cells.get((cx, cy), ()))
         return [self.segments[i] for i in sorted(found)]
 
 
-def cast_rays(segments, rays, max_range: float, x: float, y: float, spread: float = 0.0) -> list[float]:
-    """For each ray (ox, oy, dx, dy), from (ox, oy) along the unit (dx, dy), the distance to the
-    first segment it meets, or `max_range` when none is nearer; one pass over the segments
-    serves every ray. Every origin lies within `spread` of (x, y): the segments wholly out of
-    reach of that disc along an axis are skipped."""
+def cast_rays(segments, rays, max_range: float, x: float, y: float, front, spread: float = 0.0) -> list[float]:
+    """For each ray of a robot at (x, y) facing `front` = direction(heading), given in the body's
+    frame as (bx, by, sin, cos): from the body point (bx forward, by left) along the bearing
+    heading - mount (sin and cos of the mount), the distance to the first segment it meets, or
+    `max_range` when none is nearer. Every origin lies within `spread` of (x, y): the segments
+    wholly out of reach of that disc along an axis are never tested."""
     x0: float
     y0: float
     x1: float
     y1: float
+    bx: float
+    by: float
+    ms: float
+    mc: float
+    hs: float
+    hc: float
     ox: float
     oy: float
     dx: float
@@ -69,25 +90,35 @@ def cast_rays(segments, rays, max_range: float, x: float, y: float, spread: floa
     qy: float
     t: float
     u: float
-    best = [max_range] * len(rays)
+    best: float
     r: float = max_range + spread
-    for x0, y0, x1, y1 in segments:
-        if (x0 - x > r and x1 - x > r) or (x - x0 > r and x - x1 > r) or \
-                (y0 - y > r and y1 - y > r) or (y - y0 > r and y - y1 > r):
-            continue                    # wholly out of reach along an axis: no ray can meet it sooner
-        ex: float = x1 - x0
-        ey: float = y1 - y0
-        for i, (ox, oy, dx, dy) in enumerate(rays):
-            denom = dx * ey - dy * ex
+    reach = []
+    for s in segments:
+        x0, y0, x1, y1 = s
+        if not ((x0 - x > r and x1 - x > r) or (x - x0 > r and x - x1 > r) or
+                (y0 - y > r and y1 - y > r) or (y - y0 > r and y - y1 > r)):
+            reach.append(s)
+    if not reach:
+        return [max_range] * len(rays)
+    hs, hc = front
+    out = []
+    for bx, by, ms, mc in rays:
+        # the ray's origin (`body_point`) and its direction (angle-difference formulas)
+        ox, oy = x + hs * bx - hc * by, y + hc * bx + hs * by
+        dx, dy = hs * mc - hc * ms, hc * mc + hs * ms
+        best = max_range
+        for x0, y0, x1, y1 in reach:
+            denom = dx * (y1 - y0) - dy * (x1 - x0)
             if denom == 0:
                 continue
             qx, qy = x0 - ox, y0 - oy
-            t = (qx * ey - qy * ex) / denom
-            if 0 <= t < best[i]:
+            t = (qx * (y1 - y0) - qy * (x1 - x0)) / denom
+            if 0 <= t < best:
                 u = (qx * dy - qy * dx) / denom
                 if 0 <= u <= 1:
-                    best[i] = t
-    return best
+                    best = t
+        out.append(best)
+    return out
 
 
 def body_point(x: float, y: float, front, bx: float, by: float) -> tuple[float, float]:
@@ -106,18 +137,6 @@ def corners(x: float, y: float, heading: float, size, front=None) -> list[tuple[
     return [(x + fx * a + rx * b, y + fy * a + ry * b) for a, b in ((hl, hw), (hl, -hw), (-hl, -hw), (-hl, hw))]
 
 
-def _cross(ax, ay, bx, by, cx, cy):
-    return (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
-
-
-def segments_cross(a, b, c, d) -> bool:
-    d1 = _cross(c[0], c[1], d[0], d[1], a[0], a[1])
-    d2 = _cross(c[0], c[1], d[0], d[1], b[0], b[1])
-    d3 = _cross(a[0], a[1], b[0], b[1], c[0], c[1])
-    d4 = _cross(a[0], a[1], b[0], b[1], d[0], d[1])
-    return (d1 > 0) != (d2 > 0) and (d3 > 0) != (d4 > 0)
-
-
 def inside(px: float, py: float, polygon) -> bool:
     hit = False
     n = len(polygon)
@@ -131,7 +150,14 @@ def inside(px: float, py: float, polygon) -> bool:
 
 def _inside_any(x: float, y: float, obstacles, boxes) -> bool:
     if not boxes:
-        return any(inside(x, y, ob) for ob in obstacles)
+        for ob in obstacles:
+            if inside(x, y, ob):
+                return True
+        return False
+    x0: float
+    y0: float
+    x1: float
+    y1: float
     for ob, (x0, y0, x1, y1) in zip(obstacles, boxes):      # a loop: no generator to start each tick
         if x0 <= x <= x1 and y0 <= y <= y1 and inside(x, y, ob):
             return True
@@ -142,19 +168,30 @@ def boxed_within(segments, x: float, y: float, r: float) -> list:
     """The segments whose bounding boxes come within `r` of (x, y) along both axes: a segment
     farther than that along one axis is farther than `r` whole. (Comparisons: min() and max()
     cost more.)"""
-    lo_x, hi_x, lo_y, hi_y = x - r, x + r, y - r, y + r
-    return [s for s in segments
-            if not ((s[0] > hi_x and s[2] > hi_x) or (s[0] < lo_x and s[2] < lo_x)
-                    or (s[1] > hi_y and s[3] > hi_y) or (s[1] < lo_y and s[3] < lo_y))]
+    lo_x: float = x - r
+    hi_x: float = x + r
+    lo_y: float = y - r
+    hi_y: float = y + r
+    x0: float
+    y0: float
+    x1: float
+    y1: float
+    out = []
+    for s in segments:
+        x0, y0, x1, y1 = s
+        if not ((x0 > hi_x and x1 > hi_x) or (x0 < lo_x and x1 < lo_x)
+                or (y0 > hi_y and y1 > hi_y) or (y0 < lo_y and y1 < lo_y)):
+            out.append(s)
+    return out
 
 
 def footprint_hits(segments, obstacles, x: float, y: float, heading: float, size, front=None, boxes=()) -> bool:
     """Does the footprint at this pose touch a segment, or sit inside an obstacle? `boxes`, the
     obstacles' bounding boxes if given, spare testing the obstacles far from the centre.
 
-    The footprint's corners, the even-odd test of a segment's ends against them (`inside`) and
-    the crossing test of its edges (`segments_cross`) are written out here on plain floats:
-    this runs once or more every tick."""
+    The even-odd test of a segment's ends against the footprint's corners (`inside`) and the
+    test of its crossing an edge (each pair of ends on either side of the other's line) are
+    written out here on plain floats: this runs once or more every tick."""
     w: float
     length: float
     w, length = size
@@ -182,7 +219,7 @@ def footprint_hits(segments, obstacles, x: float, y: float, heading: float, size
                     hit = not hit
             if hit:
                 return True
-        for (ax, ay), (bx, by) in edges:          # an edge crossing it (`segments_cross`)
+        for (ax, ay), (bx, by) in edges:          # an edge crossing it
             if ((x1 - x0) * (ay - y0) - (y1 - y0) * (ax - x0) > 0) != \
                     ((x1 - x0) * (by - y0) - (y1 - y0) * (bx - x0) > 0) and \
                     ((bx - ax) * (y0 - ay) - (by - ay) * (x0 - ax) > 0) != \
@@ -191,10 +228,11 @@ def footprint_hits(segments, obstacles, x: float, y: float, heading: float, size
     return _inside_any(x, y, obstacles, boxes)
 
 
-def point_segment(px, py, x0, y0, x1, y1) -> float:
-    ex, ey = x1 - x0, y1 - y0
-    length2 = ex * ex + ey * ey
-    t = 0.0 if length2 == 0 else max(0.0, min(1.0, ((px - x0) * ex + (py - y0) * ey) / length2))
+def point_segment(px: float, py: float, x0: float, y0: float, x1: float, y1: float) -> float:
+    ex: float = x1 - x0
+    ey: float = y1 - y0
+    length2: float = ex * ex + ey * ey
+    t: float = 0.0 if length2 == 0 else max(0.0, min(1.0, ((px - x0) * ex + (py - y0) * ey) / length2))
     return math.hypot(px - (x0 + t * ex), py - (y0 + t * ey))
 
 
@@ -205,10 +243,31 @@ def clearance(segments, x: float, y: float, heading: float, size) -> float:
     |u| <= w/2, |v| <= l/2: the distance from a point to it is a clamp, and the nearest points
     of a segment and a box not touching lie at a segment end or at a box corner.
     """
-    hw, hl = size[0] / 2, size[1] / 2
+    hw: float = size[0] / 2
+    hl: float = size[1] / 2
+    fx: float
+    fy: float
     fx, fy = direction(heading)                 # the robot's front; its right is (fy, -fx)
     box_corners = ((hw, hl), (hw, -hl), (-hw, -hl), (-hw, hl))
-    best = math.inf
+    best: float = math.inf
+    x0: float
+    y0: float
+    x1: float
+    y1: float
+    ax: float
+    ay: float
+    bx: float
+    by: float
+    u0: float
+    v0: float
+    u1: float
+    v1: float
+    u: float
+    v: float
+    du: float
+    dv: float
+    cu: float
+    cv: float
     for x0, y0, x1, y1 in segments:
         ax, ay, bx, by = x0 - x, y0 - y, x1 - x, y1 - y
         u0, v0 = ax * fy - ay * fx, ax * fx + ay * fy          # (right, front) coordinates
@@ -223,10 +282,15 @@ def clearance(segments, x: float, y: float, heading: float, size) -> float:
     return best
 
 
-def _segment_meets_box(u0, v0, u1, v1, hw, hl) -> bool:
+def _segment_meets_box(u0: float, v0: float, u1: float, v1: float, hw: float, hl: float) -> bool:
     """Liang-Barsky: does the segment enter the box |u| <= hw, |v| <= hl?"""
-    t0, t1 = 0.0, 1.0
-    du, dv = u1 - u0, v1 - v0
+    t0: float = 0.0
+    t1: float = 1.0
+    du: float = u1 - u0
+    dv: float = v1 - v0
+    p: float
+    q: float
+    r: float
     for p, q in ((-du, u0 + hw), (du, hw - u0), (-dv, v0 + hl), (dv, hl - v0)):
         if p == 0:
             if q < 0:
