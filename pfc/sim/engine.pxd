@@ -12,7 +12,7 @@ cdef class Simulation:
     cdef public double x, y, heading, period, track, travel, reach, path, min_clear
     cdef public long ticks, collisions, blocked_ticks, blocked_run, wedged_after, reversals
     cdef public bint in_contact, blocked, wedged
-    cdef public list _ranges, _landmarks, _mounts, _origins, _rays
+    cdef public list _ranges, _landmarks, _mounts, _origins, _rays, _plan
     cdef public dict _command
     cdef public tuple _near
     cdef public double _spread, _near_radius
@@ -22,7 +22,7 @@ cdef class Simulation:
     cpdef double gauss(self, double sigma)
     cpdef dict readings(self, near)
     cpdef list distance_readings(self, distances, double lo, double hi)
-    cpdef list receivers(self, mounts, origins, front)
+    cpdef list receivers(self, receivers, front)
     cpdef motion(self, command, strides)
     cpdef bint hits(self, near, double x, double y, double heading)
     cpdef move(self, command, strides, near)

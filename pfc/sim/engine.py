@@ -27,7 +27,7 @@ import tempfile
 from dataclasses import dataclass
 
 from ..runtime.tick import distance_levels
-from .geometry import Grid, body_point, boxed_within, cast_rays, clearance, direction, footprint_hits, point_segment, tenths
+from .geometry import Grid, boxed_within, cast_rays, clearance, direction, footprint_hits, point_segment, tenths
 from .world import World
 
 MARGIN = 20.0      # cm the robot may move before the nearby walls are looked up again
@@ -156,6 +156,18 @@ class Simulation:
                       for origins, mounts in zip(self._origins, self._mounts)]
         spread = max([math.hypot(*o) for origins in self._origins for o in origins] + [0.0])
         self._spread = spread
+        # per sensor, in the spec's order, what a tick reads it with: a distance sensor's range
+        # and rays, a compass's resolution, each receiver's mount and origin (None: the centre)
+        self._plan = []
+        for k, (name, kind, *_) in enumerate(t.SENSORS):
+            if kind == "distance":
+                table = (*self._ranges[k], self._rays[k])
+            elif kind == "compass":
+                table = t.SENSOR_RESOLUTIONS[k]
+            else:
+                origins = t.SENSOR_ORIGINS[k]
+                table = [(a, origins[i] if origins else None) for i, a in enumerate(t.SENSOR_MOUNTS[k])]
+            self._plan.append((kind, name, table))
         # one look-up of nearby walls per tick serves the rays and the footprint (a step is < 30 cm)
         sight = max([r[1] for r in self._ranges] + [30]) + spread
         self._near = (self.x, self.y, None)
@@ -184,22 +196,20 @@ class Simulation:
 
     # ------------------------------------------------------------ sensors
     def readings(self, near) -> dict:
-        t, p = self.t, self.profile
         out = {}
         front = direction(self.heading)               # sin, cos of the heading, once per tick
         x: float = self.x
         y: float = self.y
-        for k, (name, kind, count, _, _) in enumerate(t.SENSORS):
+        for kind, name, table in self._plan:
             if kind == "distance":
-                lo, hi = self._ranges[k]
-                distances = cast_rays(near, self._rays[k], hi + 1, x, y, front, self._spread)
+                lo, hi, rays = table
+                distances = cast_rays(near, rays, hi + 1, x, y, front, self._spread)
                 out[name] = self.distance_readings(distances, lo, hi)
             elif kind == "compass":
-                h = (self.heading + self.gauss(p.compass_noise_deg)) % 360
-                step = t.SENSOR_RESOLUTIONS[k]
-                out[name] = (round(h / step) * step) % 360 if step else round(h, 1)
+                h = (self.heading + self.gauss(self.profile.compass_noise_deg)) % 360
+                out[name] = (round(h / table) * table) % 360 if table else round(h, 1)
             else:
-                out[name] = self.receivers(t.SENSOR_MOUNTS[k], t.SENSOR_ORIGINS[k], front)
+                out[name] = self.receivers(table, front)
         return out
 
     def distance_reading(self, d: float, lo: float, hi: float) -> float:
@@ -233,9 +243,10 @@ class Simulation:
             out.append(tenths(min(max(d, 0.0), top)))
         return out
 
-    def receivers(self, mounts, origins, front):
-        """Per receiver: None, or every landmark whose coded frame it received this period (one
-        dict, or a list of them when it received several); the controller picks the leg's."""
+    def receivers(self, receivers, front):
+        """Per receiver, given as (mount, origin on the body or None): None, or every landmark
+        whose coded frame it received this period (one dict, or a list of them when it received
+        several); the controller picks the leg's."""
         x0: float = self.x
         y0: float = self.y
         reach: float = self.reach
@@ -248,8 +259,9 @@ class Simulation:
             lx, ly, wide = lm[0], lm[1], lm[2]
             if math.hypot(lx - x0, ly - y0) <= wide + reach:
                 near.append(lm)
+        out = [None] * len(receivers)
         if not near:
-            return [None] * len(mounts)     # out of every receiver's reach: the common case
+            return out                      # out of every receiver's reach: the common case
         p, draw = self.profile, self._random
         half_fov: float = p.receiver_fov_deg / 2
         dropout: float = p.frame_dropout
@@ -264,11 +276,10 @@ class Simulation:
         a: float
         d: float
         off: float
-        seen = [[] for _ in mounts]
         for lx, ly, wide, short, id_ in near:
-            for i, a in enumerate(mounts):
-                if origins:
-                    bx, by = origins[i]
+            for i, (a, origin) in enumerate(receivers):
+                if origin is not None:
+                    bx, by = origin
                     x, y = x0 + fx * bx - fy * by, y0 + fy * bx + fx * by       # `body_point`
                 else:
                     x, y = x0, y0
@@ -287,8 +298,15 @@ class Simulation:
                 else:
                     continue
                 if draw() >= dropout:                         # a whole coded frame came through
-                    seen[i].append({"beam": beam, "id": id_})
-        return [None if not s else s[0] if len(s) == 1 else s for s in seen]
+                    frame = {"beam": beam, "id": id_}
+                    got = out[i]
+                    if got is None:
+                        out[i] = frame
+                    elif type(got) is dict:
+                        out[i] = [got, frame]
+                    else:
+                        got.append(frame)
+        return out
 
     # ------------------------------------------------------------ locomotion
     def motion(self, command, strides):

@@ -158,8 +158,9 @@ def _inside_any(x: float, y: float, obstacles, boxes) -> bool:
     y0: float
     x1: float
     y1: float
-    for ob, (x0, y0, x1, y1) in zip(obstacles, boxes):      # a loop: no generator to start each tick
-        if x0 <= x <= x1 and y0 <= y <= y1 and inside(x, y, ob):
+    for i in range(len(boxes)):         # by index: no zip, no generator to start each tick
+        x0, y0, x1, y1 = boxes[i]
+        if x0 <= x <= x1 and y0 <= y <= y1 and inside(x, y, obstacles[i]):
             return True
     return False
 
