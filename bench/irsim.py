@@ -16,7 +16,8 @@ ir-sim's default count) and checks collisions and arrival for every object.
 
 What is not equal: pfc's robot is driven by the compiled PF controller (arbitration, modes,
 noisy sensors, gait slip), ir-sim's by a two-line go-to-goal rule with no noise; pfc's geometry
-is plain Python on a segment grid, ir-sim's is shapely (GEOS) and numpy, so its cost per step is
+is Python on a segment grid, compiled by Cython at install (interpreted where it could not be
+built: the figure says which), ir-sim's is shapely (GEOS) and numpy, so its cost per step is
 mostly fixed overhead, not per ray; ir-sim also records the trajectory every step. pfc's
 rays point at -90..90 deg and 180 deg, ir-sim's 8 beams 45 deg apart all round. ir-sim's
 robot is a 15 cm circle at pfc's mean speed (~1 cm/s), so it neither arrives nor collides
@@ -152,7 +153,9 @@ def main():
         print(json.dumps(result))
         return
 
-    print(f"paper_corridor, headless, {TICKS} ticks of 0.2 s per run, one core")
+    import pfc.sim
+    build = "compiled kernel" if pfc.sim.COMPILED else "interpreted: not compiled at install"
+    print(f"paper_corridor, headless, {TICKS} ticks of 0.2 s per run, one core; pfc's simulator {build}")
     print(f"{'simulator':<34}{'ticks/s':>10}{'us/tick':>10}")
     print(f"{'pfc (8 rays, ' + str(args.seeds) + ' seeds, best of 3)':<34}"
           f"{result['pfc_ticks_per_s']:>10.0f}{result['pfc_us_per_tick']:>10.1f}")

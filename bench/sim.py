@@ -2,8 +2,13 @@
 """Headless simulator speed on paper_corridor, and `pfc compare` wall time; print the figures.
 
     python bench/sim.py              # ticks per second, one core, best of 3 per seed
+    python bench/sim.py --builds     # the compiled kernel and the interpreted one, interleaved
     python bench/sim.py --compare    # and 100 seeds x 2 arbiters with 1 and 2 jobs
     python bench/sim.py --json       # one JSON object, for bench/run_all
+
+`--builds` runs this script again in subprocesses, with and without PFC_PURE_PYTHON, one after
+the other for 3 rounds, and reports each build's median and the median of the rounds' ratios:
+the interpreted simulator is what a machine without a C compiler runs (README, "Set-up").
 """
 
 import argparse
@@ -16,6 +21,7 @@ import time
 ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
 sys.path.insert(0, ROOT)
 
+import pfc.sim  # noqa: E402
 from pfc.lang.loader import load  # noqa: E402
 from pfc.sim.engine import compiled_controller, run  # noqa: E402
 from pfc.sim.world import load_world  # noqa: E402
@@ -41,15 +47,42 @@ def ticks_per_second(seeds: int = 5, runs: int = 3, max_time: float = 600, say=l
     return total_ticks / total_time, int(total_ticks)
 
 
+def builds(rounds: int = 3) -> dict:
+    """Both builds' ticks/s, each in its own process, alternating: medians, and the median ratio."""
+    seen = {"compiled": [], "interpreted": []}
+    for _ in range(rounds):
+        for build in seen:
+            env = {k: v for k, v in os.environ.items() if k != "PFC_PURE_PYTHON"}
+            if build == "interpreted":
+                env["PFC_PURE_PYTHON"] = "1"
+            out = subprocess.run([sys.executable, os.path.abspath(__file__), "--json"], cwd=ROOT, env=env,
+                                 check=True, capture_output=True, text=True).stdout
+            figure = json.loads(out)
+            if (build == "compiled") != bool(figure["compiled"]):
+                raise SystemExit(f"bench/sim.py: no {build} build to measure (pfc.sim.COMPILED = {figure['compiled']})")
+            seen[build].append(figure["ticks_per_s"])
+    ratios = sorted(c / i for c, i in zip(seen["compiled"], seen["interpreted"]))
+    return {"compiled_ticks_per_s": sorted(seen["compiled"])[rounds // 2],
+            "interpreted_ticks_per_s": sorted(seen["interpreted"])[rounds // 2], "ratio": ratios[rounds // 2]}
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--compare", action="store_true")
+    ap.add_argument("--builds", action="store_true")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
     say = (lambda *a: None) if args.json else print
     figures = {}
+    figures["compiled"] = list(pfc.sim.COMPILED)
     figures["ticks_per_s"], _ = ticks_per_second(say=say)
-    say(f"paper_corridor, potential arbiter: {figures['ticks_per_s']:.0f} ticks/s on one core")
+    build = "compiled kernel" if pfc.sim.COMPILED else "interpreted"
+    say(f"paper_corridor, potential arbiter: {figures['ticks_per_s']:.0f} ticks/s on one core ({build})")
+    if args.builds:
+        figures["builds"] = builds()
+        b = figures["builds"]
+        say(f"interleaved, 3 rounds: compiled {b['compiled_ticks_per_s']:.0f} ticks/s, interpreted "
+            f"{b['interpreted_ticks_per_s']:.0f} ticks/s (medians), {b['ratio']:.2f}x")
     if args.compare:
         for jobs in (1, 2):
             start = time.perf_counter()
