@@ -7,6 +7,7 @@ missing, or the build fails, pfc installs without them and runs the same code in
 `pfc.sim.COMPILED` says which. The build records each source's SHA-256 beside the extensions
 (`pfc/sim/compiled.json`), and `pfc.sim` imports the source instead of an extension whose
 source has changed since it was built, so an edit is never hidden by a stale build.
+`PFC_PURE_PYTHON=1` at install builds nothing.
 """
 
 import importlib.util
@@ -39,13 +40,6 @@ class optional_build_ext(build_ext):
             self._skip(e)
             return
         self._record()
-
-    def build_extension(self, ext):
-        try:
-            super().build_extension(ext)
-        except Exception as e:
-            self._skip(e)
-            raise
 
     def _skip(self, error):
         print(f"pfc: the simulator is not compiled ({error}); it runs interpreted", file=sys.stderr)

@@ -12,7 +12,7 @@ cdef class Simulation:
     cdef public double x, y, heading, period, track, travel, reach, path, min_clear
     cdef public long ticks, collisions, blocked_ticks, blocked_run, wedged_after, reversals
     cdef public bint in_contact, blocked, wedged
-    cdef public list _ranges, _landmarks, _mounts, _origins, _rays, _plan
+    cdef public list _ranges, _landmarks, _rays, _plan
     cdef public dict _command
     cdef public tuple _near
     cdef public double _spread, _near_radius

@@ -13,6 +13,10 @@ Contact is quasi-static and frictionless: a step that would overlap a wall slide
 (its part along the wall's normal is taken away), a pivot that would overlap one pushes the
 body off it, and where neither frees the body (a corner) only the free part of the motion
 happens. Every tick in which contact changed the commanded motion is a blocked tick.
+
+Compiled by Cython at install, as geometry.py is (engine.pxd makes `Simulation` an extension
+type); the `float` annotations of locals are for it. tests/test_compiled.py holds the compiled
+and the interpreted simulator to the same traces, byte for byte.
 """
 
 from __future__ import annotations
@@ -148,13 +152,12 @@ class Simulation:
         self._ranges = [r or profile.distance_range for r in t.SENSOR_RANGES]
         self._landmarks = [(*lm.at, lm.wide_radius, lm.short_radius, lm.id) for lm in world.landmarks]
         self._command = {name: i for i, name in enumerate(t.COMMANDS)}
-        self._mounts = [[direction(a) for a in mounts] for mounts in t.SENSOR_MOUNTS]
-        self._origins = [origins or [(0.0, 0.0)] * len(mounts)
-                         for origins, mounts in zip(t.SENSOR_ORIGINS, t.SENSOR_MOUNTS)]
+        mounts = [[direction(a) for a in angles] for angles in t.SENSOR_MOUNTS]
+        origins = [given or [(0.0, 0.0)] * len(angles) for given, angles in zip(t.SENSOR_ORIGINS, t.SENSOR_MOUNTS)]
         # per distance sensor, per ray: its origin on the body and the sine and cosine of its mount
-        self._rays = [[(bx, by, ms, mc) for (bx, by), (ms, mc) in zip(origins, mounts)]
-                      for origins, mounts in zip(self._origins, self._mounts)]
-        spread = max([math.hypot(*o) for origins in self._origins for o in origins] + [0.0])
+        self._rays = [[(bx, by, ms, mc) for (bx, by), (ms, mc) in zip(sensor_origins, sensor_mounts)]
+                      for sensor_origins, sensor_mounts in zip(origins, mounts)]
+        spread = max([math.hypot(*o) for each in origins for o in each] + [0.0])
         self._spread = spread
         # per sensor, in the spec's order, what a tick reads it with: a distance sensor's range
         # and rays, a compass's resolution, each receiver's mount and origin (None: the centre)
@@ -165,8 +168,8 @@ class Simulation:
             elif kind == "compass":
                 table = t.SENSOR_RESOLUTIONS[k]
             else:
-                origins = t.SENSOR_ORIGINS[k]
-                table = [(a, origins[i] if origins else None) for i, a in enumerate(t.SENSOR_MOUNTS[k])]
+                given = t.SENSOR_ORIGINS[k]
+                table = [(a, given[i] if given else None) for i, a in enumerate(t.SENSOR_MOUNTS[k])]
             self._plan.append((kind, name, table))
         # one look-up of nearby walls per tick serves the rays and the footprint (a step is < 30 cm)
         sight = max([r[1] for r in self._ranges] + [30]) + spread
@@ -280,7 +283,7 @@ class Simulation:
             for i, (a, origin) in enumerate(receivers):
                 if origin is not None:
                     bx, by = origin
-                    x, y = x0 + fx * bx - fy * by, y0 + fy * bx + fx * by       # `body_point`
+                    x, y = x0 + fx * bx - fy * by, y0 + fy * bx + fx * by       # bx forward, by left
                 else:
                     x, y = x0, y0
                 d = math.hypot(lx - x, ly - y)

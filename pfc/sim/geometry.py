@@ -3,6 +3,10 @@
 World coordinates are centimetres, x to the right, y up. A compass bearing b points along
 (sin b, cos b): 0 is +y and 90 is +x, clockwise, as in the world schema. Segments are
 (x0, y0, x1, y1) tuples; a uniform grid keeps the per-tick work to the walls nearby.
+
+Compiled by Cython at install (setup.py; geometry.pxd): the `float` annotations of locals are
+for it, where they become C doubles, and the loops unpack a segment once into such locals
+rather than index it in every comparison. Interpreted, the same code gives the same floats.
 """
 
 from __future__ import annotations
@@ -103,7 +107,8 @@ def cast_rays(segments, rays, max_range: float, x: float, y: float, front, sprea
     hs, hc = front
     out = []
     for bx, by, ms, mc in rays:
-        # the ray's origin (`body_point`) and its direction (angle-difference formulas)
+        # the ray's origin: the body point (bx forward, by left) in the world; its direction:
+        # the angle-difference formulas
         ox, oy = x + hs * bx - hc * by, y + hc * bx + hs * by
         dx, dy = hs * mc - hc * ms, hc * mc + hs * ms
         best = max_range
@@ -119,13 +124,6 @@ def cast_rays(segments, rays, max_range: float, x: float, y: float, front, sprea
                     best = t
         out.append(best)
     return out
-
-
-def body_point(x: float, y: float, front, bx: float, by: float) -> tuple[float, float]:
-    """The world position of the body point (bx forward, by left) of a robot at (x, y) facing
-    `front` = direction(heading)."""
-    fx, fy = front
-    return x + fx * bx - fy * by, y + fy * bx + fx * by
 
 
 def corners(x: float, y: float, heading: float, size, front=None) -> list[tuple[float, float]]:
