@@ -50,7 +50,7 @@ def _checked(path: str, strict: bool = False, exhaustive: bool = True):
         _fail_usage(unreadable[0].message)
     diagnostics, report = list(loaded.diagnostics), Report()
     if loaded.spec is not None and not any(d.is_error for d in diagnostics):
-        found, report = check_report(loaded.spec, exhaustive)
+        found, report = check_report(loaded.spec, exhaustive, loaded.sources)
         diagnostics += found
     if diagnostics:
         click.echo(render_all(diagnostics, loaded.sources), err=True)

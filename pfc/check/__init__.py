@@ -33,12 +33,14 @@ def check_spec(spec: m.Spec, exhaustive: bool = True) -> list[Diagnostic]:
     return check_report(spec, exhaustive)[0]
 
 
-def check_report(spec: m.Spec, exhaustive: bool) -> tuple[list[Diagnostic], Report]:
+def check_report(spec: m.Spec, exhaustive: bool, sources: dict[str, str] | None = None
+                 ) -> tuple[list[Diagnostic], Report]:
     """As check_spec, with what the checks that passed established.
 
     The exhaustive checks (pfc.check.verify) and the body check (pfc.check.body) run on a
     spec with no other errors: they compile it, so names must resolve and machines must be
-    sound first.
+    sound first. Given the spec's `sources` (path -> text, as loaded), what they find is kept
+    between commands (pfc.check.cache) and read back for the same files and the same pfc.
     """
     report = Report()
     found = semantic(spec)
@@ -48,17 +50,30 @@ def check_report(spec: m.Spec, exhaustive: bool) -> tuple[list[Diagnostic], Repo
         report.asserts = [f"{x.name}: {a.state} only -> {', '.join(a.targets)}" for x in spec.modules
                           for a in x.asserts]
     if exhaustive and not any(d.is_error for d in found):
-        from ..codegen.lower import lower
-        from . import body
-        from .verify import verify
-        low = lower(spec)
-        diagnostics, stats = verify(spec, low=low)
+        from . import cache
+        k = cache.key(sources, "exhaustive") if sources is not None else None
+        kept = cache.load(k) if k else None
+        if kept is None:
+            kept = _exhaustive(spec)
+            if k:
+                cache.store(k, kept)
+        diagnostics, (report.exhaustive, report.exclusive, report.situations, report.configurations,
+                      report.per_module, report.properties, report.body) = kept
         found += diagnostics
-        report.exhaustive = not any(d.code == "W0502" for d in diagnostics)
-        report.exclusive = report.exhaustive and not any(d.code == "W0501" for d in diagnostics)
-        report.situations, report.configurations = stats.represented, stats.configurations
-        report.per_module, report.properties = stats.per_module, stats.proved
-        blind = body.check(spec, low)
-        found += blind
-        report.body = not blind and bool(body.elements(spec, low))
     return sorted(found, key=Diagnostic.sort_key), report
+
+
+def _exhaustive(spec: m.Spec) -> tuple[list[Diagnostic], tuple]:
+    """The exhaustive checks' and the body check's diagnostics, and what they established (the
+    Report's fields, in order)."""
+    from ..codegen.lower import lower
+    from . import body
+    from .verify import verify
+    low = lower(spec)
+    diagnostics, stats = verify(spec, low=low)
+    exhaustive = not any(d.code == "W0502" for d in diagnostics)
+    exclusive = exhaustive and not any(d.code == "W0501" for d in diagnostics)
+    blind = body.check(spec, low)
+    established = (exhaustive, exclusive, stats.represented, stats.configurations, stats.per_module,
+                   stats.proved, not blind and bool(body.elements(spec, low)))
+    return diagnostics + blind, established

@@ -1,0 +1,98 @@
+"""The exhaustive checks' findings, kept between commands.
+
+`pfc check` and then `pfc sim`, `pfc compile` or `pfc check` again on the same spec run the same
+exhaustive and body checks: about a second for the paper's spec, most of every such command.
+What they find depends only on the spec's source files (their paths and texts: a diagnostic
+names its file, line and column) and on the code that judges them: pfc's own files and the
+versions of the libraries that build the model. So it is kept under the SHA-256 of all of
+those, in this user's own temp folder (jinja2's, where the compiled templates are kept, which
+jinja2 creates with mode 0700 and checks is this user's). A changed spec or a changed pfc is a
+new key, never a stale answer. A cache that cannot be read or written is only no cache, and
+`PFC_NO_CACHE=1` turns it off. The newest `KEEP` entries are kept.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import pickle
+import sys
+import tempfile
+
+KEEP = 64           # entries kept, a few kB each: the specs a user is working on
+PREFIX = "pfc-checks-"
+_code = None
+
+
+def _code_digest() -> str:
+    """pfc's own files (what any of the checks could read), once per process: about 2 ms."""
+    global _code
+    if _code is None:
+        import jinja2
+        import lark
+        root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+        digest = hashlib.sha256(f"{sys.version}\0{lark.__version__}\0{jinja2.__version__}\0".encode())
+        for folder, dirs, files in os.walk(root):
+            dirs.sort()
+            for name in sorted(files):
+                if name.endswith((".py", ".lark", ".j2", ".yaml", ".pxd", ".json")):
+                    path = os.path.join(folder, name)
+                    digest.update(os.path.relpath(path, root).encode() + b"\0")
+                    with open(path, "rb") as f:
+                        digest.update(f.read() + b"\0")
+        _code = digest.hexdigest()
+    return _code
+
+
+def key(sources: dict[str, str], *options) -> str:
+    """The key of the checks of the spec whose files are `sources` (path -> text)."""
+    digest = hashlib.sha256(_code_digest().encode())
+    digest.update(repr(options).encode())
+    for path in sorted(sources):
+        digest.update(path.encode() + b"\0" + sources[path].encode("utf-8") + b"\0")
+    return digest.hexdigest()
+
+
+def folder() -> str | None:
+    """This user's own cache folder, or None when there is none to be had."""
+    if os.environ.get("PFC_NO_CACHE"):
+        return None
+    from ..codegen import _template_cache
+    cache = _template_cache()
+    return cache.directory if cache is not None else None
+
+
+def load(k: str):
+    """What `store` kept under k, or None."""
+    where = folder()
+    if where is None:
+        return None
+    try:
+        with open(os.path.join(where, PREFIX + k), "rb") as f:
+            found = pickle.load(f)
+    except Exception:                   # absent, unreadable, truncated, from another pfc: recompute
+        return None
+    os.utime(os.path.join(where, PREFIX + k))       # used now: the last to be dropped
+    return found
+
+
+def store(k: str, value) -> None:
+    where = folder()
+    if where is None:
+        return
+    try:
+        # written whole, then renamed: a reader sees the old entry, the new one, or none
+        fd, temp = tempfile.mkstemp(dir=where, prefix=".pfc-checks-")
+        with os.fdopen(fd, "wb") as f:
+            pickle.dump(value, f, protocol=pickle.HIGHEST_PROTOCOL)
+        os.replace(temp, os.path.join(where, PREFIX + k))
+        entries = [n for n in os.listdir(where) if n.startswith(PREFIX)]
+        if len(entries) > KEEP:
+            entries.sort(key=lambda n: os.stat(os.path.join(where, n)).st_mtime_ns)
+            for n in entries[:len(entries) - KEEP]:
+                os.unlink(os.path.join(where, n))
+    except OSError:                     # a full disk, a race with another pfc: no entry
+        try:
+            os.unlink(temp)
+        except (OSError, UnboundLocalError):
+            pass
