@@ -32,4 +32,4 @@ cdef class Simulation:
     cpdef _clearance(self, near)
 
 # constants as C doubles
-cdef double TWOPI, DEGREES
+cdef double TWOPI, DEGREES, MARGIN

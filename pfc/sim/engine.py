@@ -347,6 +347,10 @@ class Simulation:
         self.blocked = False
         if target is None:
             return
+        x: float
+        y: float
+        heading: float
+        travel: float
         x, y, heading, travel = target
         if self.hits(near, x, y, heading):
             self.blocked = True
@@ -354,10 +358,12 @@ class Simulation:
             x, y, heading = self.resolve(near, x, y, heading)
             travel = math.copysign(math.hypot(x - self.x, y - self.y), travel)
         self.heading = heading
-        if (x, y) != (self.x, self.y):
-            bearing = heading if travel > 0 else (heading + 180) % 360
-            if self.last_move is not None and abs((bearing - self.last_move + 180) % 360 - 180) > 120:
-                self.reversals += 1
+        if x != self.x or y != self.y:
+            bearing: float = heading if travel > 0 else (heading + 180) % 360
+            if self.last_move is not None:
+                last: float = self.last_move
+                if abs((bearing - last + 180) % 360 - 180) > 120:
+                    self.reversals += 1
             self.last_move = bearing
             self.path += abs(travel)
             self.x, self.y = x, y
@@ -417,6 +423,8 @@ class Simulation:
     # ------------------------------------------------------------ one tick
     def nearby(self):
         """Walls within sight, looked up again only once the robot has moved `MARGIN` cm."""
+        cx: float
+        cy: float
         cx, cy, found = self._near
         if found is None or abs(self.x - cx) > MARGIN or abs(self.y - cy) > MARGIN:
             found = self.grid.near(self.x, self.y, self._near_radius)
@@ -431,12 +439,14 @@ class Simulation:
             self.recorder.tick(readings, d)
         self.decision = d
         # the command walks on the strides it has just set
-        pose = (self.x, self.y, self.heading)
+        x0: float = self.x
+        y0: float = self.y
+        h0: float = self.heading
         self.move(self._command[d.behavior], tuple(self.controller.strides), near)
         self.ticks += 1
         collisions = self.collisions
         self.contact(near)
-        if pose != (self.x, self.y, self.heading):
+        if x0 != self.x or y0 != self.y or h0 != self.heading:        # the pose changed
             self._clearance(near)
         if self.record is not None:
             self.record.append((tenths(self.x), tenths(self.y), tenths(self.heading), d.mode,
@@ -466,8 +476,17 @@ class Simulation:
         # only walls whose distance from the centre, less the footprint's half diagonal, is
         # below the minimum so far can lower it; usually there are none, or one
         # a wall whose bounding box is already farther than the minimum cannot lower it
-        close = [s for s in boxed_within(near, self.x, self.y, self.min_clear + self.reach)
-                 if point_segment(self.x, self.y, *s) - self.reach < self.min_clear]
+        x: float = self.x
+        y: float = self.y
+        x0: float
+        y0: float
+        x1: float
+        y1: float
+        close = []
+        for s in boxed_within(near, x, y, self.min_clear + self.reach):
+            x0, y0, x1, y1 = s
+            if point_segment(x, y, x0, y0, x1, y1) - self.reach < self.min_clear:
+                close.append(s)
         if close:
             self.min_clear = min(self.min_clear, clearance(close, self.x, self.y, self.heading, self.footprint))
 
