@@ -7,7 +7,8 @@ and on synthetic specs of 10 to 1,000 modules, to show how they grow.
     python bench/growth.py --upto 100
 
 The paper's spec is timed 10 times (minimum and median); the synthetic ones best of 3, or once
-from 300 modules up.
+from 300 modules up. Every run judges its spec afresh (PFC_NO_CACHE=1), but for the paper's
+spec's "warm" figure: `pfc check` again on a spec whose findings pfc.check.cache kept.
 """
 
 import argparse
@@ -88,9 +89,12 @@ def synthetic(n: int) -> str:
         TAIL.format(modules=", ".join(f"M{i}" for i in range(n)))
 
 
-def timed(args) -> float:
+def timed(args, cached: bool = False) -> float:
+    env = {k: v for k, v in os.environ.items() if k != "PFC_NO_CACHE"}
+    if not cached:
+        env["PFC_NO_CACHE"] = "1"
     start = time.perf_counter()
-    done = subprocess.run(PFC + args, cwd=ROOT, capture_output=True, text=True)
+    done = subprocess.run(PFC + args, cwd=ROOT, capture_output=True, text=True, env=env)
     if done.returncode != 0:
         raise SystemExit(done.stderr)
     if "not verified" in done.stderr:       # a time for checks that gave up would flatter pfc
@@ -112,11 +116,15 @@ def main():
     paper = os.path.join(ROOT, "specs", "quadruped.pf")
     with tempfile.TemporaryDirectory() as tmp:
         check = sorted(timed(["check", paper]) for _ in range(10))
+        timed(["check", paper], cached=True)           # the findings kept, then read back
+        warm = sorted(timed(["check", paper], cached=True) for _ in range(10))
         compile_ = sorted(timed(["compile", paper, "-o", os.path.join(tmp, "q")]) for _ in range(10))
         figures["paper"] = {"check_min": check[0], "check_median": statistics.median(check),
+                            "check_warm_median": statistics.median(warm),
                             "compile_min": compile_[0], "compile_median": statistics.median(compile_)}
         say(f"quadruped.pf: check min {check[0]:.3f} s, median {statistics.median(check):.3f} s; "
-            f"compile min {compile_[0]:.3f} s, median {statistics.median(compile_):.3f} s")
+            f"compile min {compile_[0]:.3f} s, median {statistics.median(compile_):.3f} s; "
+            f"check again, its findings kept: median {statistics.median(warm):.3f} s")
         say("spec                 | modules | states | check (s) | compile (s)")
         figures["synthetic"] = []
         for n in (n for n in (10, 30, 100, 300, 1000) if n <= args.upto):
