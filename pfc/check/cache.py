@@ -67,12 +67,16 @@ def load(k: str):
     where = folder()
     if where is None:
         return None
+    path = os.path.join(where, PREFIX + k)
     try:
-        with open(os.path.join(where, PREFIX + k), "rb") as f:
+        with open(path, "rb") as f:
             found = pickle.load(f)
     except Exception:                   # absent, unreadable, truncated, from another pfc: recompute
         return None
-    os.utime(os.path.join(where, PREFIX + k))       # used now: the last to be dropped
+    try:
+        os.utime(path)                  # used now: the last to be dropped
+    except OSError:                     # dropped meanwhile by another pfc: what was read stands
+        pass
     return found
 
 
