@@ -8,7 +8,7 @@ and on synthetic specs of 10 to 1,000 modules, to show how they grow.
 
 The paper's spec is timed 10 times (minimum and median); the synthetic ones best of 3, or once
 from 300 modules up. Every run judges its spec afresh (PFC_NO_CACHE=1), but for the paper's
-spec's "warm" figure: `pfc check` again on a spec whose findings pfc.check.cache kept.
+spec's "warm" figure: `pfc check` again on a spec whose parse and report pfc.cache kept.
 """
 
 import argparse

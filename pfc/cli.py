@@ -44,7 +44,7 @@ def _checked(path: str, strict: bool = False, exhaustive: bool = True):
     from .diagnostics import render_all
     from .lang.loader import load
 
-    loaded = load(path)
+    loaded = load(path, cached=True)
     unreadable = [d for d in loaded.diagnostics if d.span is None]
     if unreadable and loaded.spec is None and not loaded.sources:
         _fail_usage(unreadable[0].message)

@@ -10,8 +10,6 @@ from dataclasses import dataclass, field
 
 from .. import model as m
 from ..diagnostics import Diagnostic
-from .graph import check as graph
-from .semantic import check as semantic
 
 
 @dataclass
@@ -39,9 +37,23 @@ def check_report(spec: m.Spec, exhaustive: bool, sources: dict[str, str] | None 
 
     The exhaustive checks (pfc.check.verify) and the body check (pfc.check.body) run on a
     spec with no other errors: they compile it, so names must resolve and machines must be
-    sound first. Given the spec's `sources` (path -> text, as loaded), what they find is kept
-    between commands (pfc.check.cache) and read back for the same files and the same pfc.
+    sound first. Given the spec's `sources` (path -> text, as loaded), the report is kept
+    between commands (pfc.cache) and read back for the same files and the same pfc.
     """
+    if sources is None:
+        return _judged(spec, exhaustive)
+    from .. import cache
+    k = cache.key(sources, "check", exhaustive)
+    kept = cache.load(k)
+    if kept is None:
+        kept = _judged(spec, exhaustive)
+        cache.store(k, kept)
+    return kept
+
+
+def _judged(spec: m.Spec, exhaustive: bool) -> tuple[list[Diagnostic], Report]:
+    from .graph import check as graph           # here: networkx costs 0.15 s to import
+    from .semantic import check as semantic
     report = Report()
     found = semantic(spec)
     if not any(d.is_error for d in found):
@@ -50,15 +62,8 @@ def check_report(spec: m.Spec, exhaustive: bool, sources: dict[str, str] | None 
         report.asserts = [f"{x.name}: {a.state} only -> {', '.join(a.targets)}" for x in spec.modules
                           for a in x.asserts]
     if exhaustive and not any(d.is_error for d in found):
-        from . import cache
-        k = cache.key(sources, "exhaustive") if sources is not None else None
-        kept = cache.load(k) if k else None
-        if kept is None:
-            kept = _exhaustive(spec)
-            if k:
-                cache.store(k, kept)
         diagnostics, (report.exhaustive, report.exclusive, report.situations, report.configurations,
-                      report.per_module, report.properties, report.body) = kept
+                      report.per_module, report.properties, report.body) = _exhaustive(spec)
         found += diagnostics
     return sorted(found, key=Diagnostic.sort_key), report
 

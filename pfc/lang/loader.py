@@ -24,11 +24,12 @@ class Loaded:
     files: list[m.SpecFile] = field(default_factory=list)      # each file's own syntax, as parsed
 
 
-def load(path: str, text: str | None = None, sources: dict[str, str] | None = None) -> Loaded:
+def load(path: str, text: str | None = None, sources: dict[str, str] | None = None, cached: bool = False) -> Loaded:
     """`text`, when given, is the root file's content in place of what is on disk: an editor's
     unsaved buffer (pfc lsp). Its imports are read from disk, relative to `path`, except those
     `sources` holds (path -> text, as `Loaded.sources` gives them): a spec sent to another
-    machine (pfc tune, pfc compare --scheduler) is loaded from `sources` alone."""
+    machine (pfc tune, pfc compare --scheduler) is loaded from `sources` alone. `cached`: each
+    file's parse is kept between commands (pfc.cache), for the command line's repeated runs."""
     sources = sources or {}
     loaded = Loaded(None, [])
     files = loaded.files
@@ -38,7 +39,7 @@ def load(path: str, text: str | None = None, sources: dict[str, str] | None = No
     while todo:
         file, chain, at = todo.pop()
         spec_file = _load_file(file, loaded, files, chain, at, text if at is None and text is not None
-                               else sources.get(file))
+                               else sources.get(file), cached)
         if spec_file is not None:
             base, chain = os.path.dirname(file), chain + (os.path.normpath(file),)
             imports = [item for item in spec_file.items if isinstance(item, m.Import)]
@@ -50,7 +51,7 @@ def load(path: str, text: str | None = None, sources: dict[str, str] | None = No
 
 
 def _load_file(path: str, loaded: Loaded, files: list[m.SpecFile], chain: tuple[str, ...],
-               at: m.Span | None, text: str | None = None) -> m.SpecFile | None:
+               at: m.Span | None, text: str | None = None, cached: bool = False) -> m.SpecFile | None:
     """Read and parse one file into `files`; None when it is not read (a cycle, read before, or
     broken)."""
     key = os.path.normpath(path)
@@ -68,12 +69,23 @@ def _load_file(path: str, loaded: Loaded, files: list[m.SpecFile], chain: tuple[
         loaded.diagnostics.append(problem)
         return None
     loaded.sources[path] = normalise(text)     # what the columns of diagnostics count in
-    spec_file, diagnostics, comments = parse_text(text, path)
+    spec_file, diagnostics, comments = _parsed(text, path) if cached else parse_text(text, path)
     loaded.diagnostics.extend(diagnostics)
     loaded.comments[path] = comments
     if spec_file is not None:
         files.append(spec_file)
     return spec_file
+
+
+def _parsed(text: str, path: str):
+    """parse_text's answer, kept between commands for the same path and text and the same pfc."""
+    from .. import cache
+    k = cache.key({path: text}, "parse")
+    kept = cache.load(k)
+    if kept is None:
+        kept = parse_text(text, path)
+        cache.store(k, kept)
+    return kept
 
 
 _SINGLE = {m.Robot: "robot", m.Arbiter: "arbiter", m.Subsumption: "subsumption",

@@ -1,5 +1,6 @@
-"""The exhaustive checks' findings kept between commands (pfc.check.cache): read back only for
-the same files and the same pfc, and never worth more than no cache when something is wrong."""
+"""What pfc worked out about a spec's files, kept between commands (pfc.cache): each file's
+parse and each spec's check report, read back only for the same files and the same pfc, and
+never worth less than no cache when something is wrong."""
 
 import os
 import subprocess
@@ -10,7 +11,9 @@ from pathlib import Path
 import pytest
 
 import pfc.check
-from pfc.check import cache, check_report
+from pfc import cache
+from pfc.check import check_report
+from pfc.lang import loader
 from pfc.diagnostics import render_all
 from pfc.lang.loader import load
 
@@ -39,7 +42,7 @@ def counted(monkeypatch):
 
 
 def checked(path: Path):
-    loaded = load(str(path))
+    loaded = load(str(path), cached=True)
     found, report = check_report(loaded.spec, True, loaded.sources)
     return render_all(found, loaded.sources), report
 
@@ -53,7 +56,7 @@ def test_the_same_spec_is_judged_once_and_read_back_the_same(tmp_path, own_temp,
     spec.write_text(BROKEN)
     first = checked(spec)
     assert "confirmed: from power-on" in first[0]
-    assert len(entries(own_temp)) == 1 and len(counted) == 1
+    assert len(entries(own_temp)) == 2 and len(counted) == 1        # the file's parse, the report
     again = checked(spec)
     assert again == first and len(counted) == 1            # read back: the checks did not run
     assert again[1].properties == first[1].properties and again[1].situations > 0
@@ -76,7 +79,7 @@ def test_the_same_text_at_another_path_is_another_entry(tmp_path, own_temp, coun
         (tmp_path / name).write_text(BROKEN)
         out, _ = checked(tmp_path / name)
         assert f"{name}:" in out
-    assert len(counted) == 2 and len(entries(own_temp)) == 2
+    assert len(counted) == 2 and len(entries(own_temp)) == 4
 
 
 def test_a_changed_pfc_is_a_new_key(tmp_path, own_temp, counted, monkeypatch):
@@ -85,7 +88,7 @@ def test_a_changed_pfc_is_a_new_key(tmp_path, own_temp, counted, monkeypatch):
     checked(spec)
     monkeypatch.setattr(cache, "_code", "another pfc")
     checked(spec)
-    assert len(counted) == 2 and len(entries(own_temp)) == 2
+    assert len(counted) == 2 and len(entries(own_temp)) == 4
 
 
 def test_the_code_digest_covers_pfcs_own_files(tmp_path, monkeypatch):
@@ -93,7 +96,7 @@ def test_the_code_digest_covers_pfcs_own_files(tmp_path, monkeypatch):
     copy = tmp_path / "pfc"
     import shutil
     shutil.copytree(ROOT / "pfc", copy, ignore=shutil.ignore_patterns("__pycache__", "*.so", "*.c"))
-    probe = "import pfc.check.cache as c; print(c._code_digest())"
+    probe = "import pfc.cache as c; print(c._code_digest())"
     env = dict(os.environ, PYTHONPATH=str(tmp_path))
     before = subprocess.run([sys.executable, "-c", probe], cwd=tmp_path, env=env, capture_output=True, text=True)
     with open(copy / "check" / "verify.py", "a") as f:
@@ -107,7 +110,7 @@ def test_a_damaged_entry_is_judged_again(tmp_path, own_temp, counted):
     spec = tmp_path / "broken.pf"
     spec.write_text(BROKEN)
     first = checked(spec)
-    [entry] = entries(own_temp)
+    [entry] = [e for e in entries(own_temp) if e.stat().st_size < 20_000]     # the report, not the parse
     entry.write_bytes(entry.read_bytes()[:40])           # truncated
     assert checked(spec) == first and len(counted) == 2
     entry.write_bytes(b"not a pickle at all")
@@ -138,6 +141,41 @@ def test_only_the_newest_entries_are_kept(tmp_path, own_temp, monkeypatch):
         os.utime(entry, ns=(stamp, stamp))
     kept = entries(own_temp)
     assert len(kept) == 2 and [cache.load(f"key{n}") for n in range(4)] == [None, None, 2, 3]
+
+
+@pytest.fixture
+def parses(monkeypatch):
+    """How many times a file was really parsed."""
+    runs = []
+    real = loader.parse_text
+    monkeypatch.setattr(loader, "parse_text", lambda text, path: runs.append(path) or real(text, path))
+    return runs
+
+
+def test_a_files_parse_is_kept_and_read_back_whole(tmp_path, own_temp, parses):
+    (tmp_path / "frame.pf").write_text("# a shared part\nconst SHARED = 3\n")
+    spec = tmp_path / "root.pf"
+    spec.write_text('import "frame.pf"\n' + BROKEN)
+    first = load(str(spec), cached=True)
+    assert len(parses) == 2 and first.spec is not None
+    again = load(str(spec), cached=True)
+    assert len(parses) == 2                                     # both files read back
+    assert again.spec == first.spec and again.sources == first.sources and again.comments == first.comments
+    assert [f.path for f in again.spec.files] == [str(spec), str(tmp_path / "frame.pf")]
+    (tmp_path / "frame.pf").write_text("# a shared part, edited\nconst SHARED = 3\n")
+    third = load(str(spec), cached=True)
+    assert len(parses) == 3 and third.comments[str(tmp_path / "frame.pf")] != first.comments[str(tmp_path / "frame.pf")]
+    load(str(spec))                                             # not asked to: parsed afresh
+    assert len(parses) == 5
+
+
+def test_a_syntax_error_is_kept_with_its_position(tmp_path, own_temp, parses):
+    bad = tmp_path / "bad.pf"
+    bad.write_text("robot x {\n  directions { F 0\n}\nmodule {\n")
+    first = load(str(bad), cached=True)
+    again = load(str(bad), cached=True)
+    assert len(parses) == 1 and first.diagnostics and render_all(again.diagnostics, again.sources) == \
+        render_all(first.diagnostics, first.sources)
 
 
 def test_pfc_check_twice_prints_the_same(tmp_path):

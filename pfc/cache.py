@@ -1,14 +1,15 @@
-"""The exhaustive checks' findings, kept between commands.
+"""What pfc worked out about a spec's files, kept between commands.
 
-`pfc check` and then `pfc sim`, `pfc compile` or `pfc check` again on the same spec run the same
-exhaustive and body checks: about a second for the paper's spec, most of every such command.
-What they find depends only on the spec's source files (their paths and texts: a diagnostic
-names its file, line and column) and on the code that judges them: pfc's own files and the
-versions of the libraries that build the model. So it is kept under the SHA-256 of all of
-those, in this user's own temp folder (jinja2's, where the compiled templates are kept, which
-jinja2 creates with mode 0700 and checks is this user's). A changed spec or a changed pfc is a
-new key, never a stale answer. A cache that cannot be read or written is only no cache, and
-`PFC_NO_CACHE=1` turns it off. The newest `KEEP` entries are kept.
+`pfc check` and then `pfc sim`, `pfc compile` or `pfc check` again on the same spec parse the
+same files and run the same checks: more than a second for the paper's spec, most of every such
+command. What they find depends only on the files (their paths and texts: a diagnostic names its
+file, line and column) and on the code that judges them: pfc's own files and the versions of
+Python, lark and jinja2. So each file's parse (pfc.lang.loader) and each spec's check report
+(pfc.check) is kept under the SHA-256 of all of those, in this user's own temp folder (jinja2's,
+where the compiled templates are kept, which jinja2 creates with mode 0700 and checks is this
+user's). A changed file or a changed pfc is a new key, never a stale answer. A cache that cannot
+be read or written is only no cache, and `PFC_NO_CACHE=1` turns it off. The newest `KEEP`
+entries are kept.
 """
 
 from __future__ import annotations
@@ -19,8 +20,8 @@ import pickle
 import sys
 import tempfile
 
-KEEP = 64           # entries kept, a few kB each: the specs a user is working on
-PREFIX = "pfc-checks-"
+KEEP = 128          # entries kept, a few kB to 100 kB each: the files and specs a user works on
+PREFIX = "pfc-cache-"
 _code = None
 
 
@@ -30,7 +31,7 @@ def _code_digest() -> str:
     if _code is None:
         import jinja2
         import lark
-        root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+        root = os.path.dirname(os.path.abspath(__file__))
         digest = hashlib.sha256(f"{sys.version}\0{lark.__version__}\0{jinja2.__version__}\0".encode())
         for folder, dirs, files in os.walk(root):
             dirs.sort()
@@ -45,7 +46,8 @@ def _code_digest() -> str:
 
 
 def key(sources: dict[str, str], *options) -> str:
-    """The key of the checks of the spec whose files are `sources` (path -> text)."""
+    """The key of what `options` name (the stage and its settings) for the files `sources`
+    (path -> text)."""
     digest = hashlib.sha256(_code_digest().encode())
     digest.update(repr(options).encode())
     for path in sorted(sources):
@@ -57,9 +59,11 @@ def folder() -> str | None:
     """This user's own cache folder, or None when there is none to be had."""
     if os.environ.get("PFC_NO_CACHE"):
         return None
-    from ..codegen import _template_cache
-    cache = _template_cache()
-    return cache.directory if cache is not None else None
+    import jinja2
+    try:
+        return jinja2.FileSystemBytecodeCache().directory      # made 0700, and checked to be ours
+    except (OSError, RuntimeError):     # no temp folder this user can own
+        return None
 
 
 def load(k: str):
@@ -86,7 +90,7 @@ def store(k: str, value) -> None:
         return
     try:
         # written whole, then renamed: a reader sees the old entry, the new one, or none
-        fd, temp = tempfile.mkstemp(dir=where, prefix=".pfc-checks-")
+        fd, temp = tempfile.mkstemp(dir=where, prefix="." + PREFIX)
         with os.fdopen(fd, "wb") as f:
             pickle.dump(value, f, protocol=pickle.HIGHEST_PROTOCOL)
         os.replace(temp, os.path.join(where, PREFIX + k))
