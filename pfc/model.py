@@ -100,6 +100,9 @@ class Body:
     travel: Measure | None       # cm one stride level moves its side in one control period
     span: Span | None = _span()
     spans: tuple[tuple[str, Span | None], ...] = field(default=(), compare=False, repr=False)
+    # every entry as written, (key, value), unknown and repeated ones too: `pfc fmt` prints them
+    # all, so that a misspelt key stays for the checks to report and the user to fix
+    entries: tuple[tuple[str, Measure], ...] = field(default=(), compare=False, repr=False)
     where = _entry_span
 
 

@@ -218,3 +218,18 @@ def test_two_comments_on_a_line_that_opens_a_block_print_the_same_twice():
     again, kept = reparse(formatted)
     assert [c for *_, c in kept] == ["# one", "# two"]
     assert print_spec(again, kept, formatted) == formatted
+
+
+def test_fmt_keeps_unknown_and_repeated_body_entries_for_the_checks_to_report():
+    """Found by the grammar fuzzer: `robot A { body { A 0.0 } }` printed as `body { }`, which
+    does not parse, and a misspelt key vanished from the file instead of being reported."""
+    text = ("robot r {\n    body {\n        widht 20    # a typo\n        width 20\n        width 21\n"
+            "        length 30\n    }\n}\n")
+    spec_file, comments = reparse(text)
+    printed = print_spec(spec_file, comments, text)
+    assert printed == text
+    assert reparse(printed)[0] == spec_file
+    only_unknown = "robot A {\n    body {\n        A 0.0\n    }\n}\n"
+    spec_file, comments = reparse("robotA{body{A 0.0}}")
+    assert print_spec(spec_file, comments, "robotA{body{A 0.0}}") == only_unknown
+    reparse(only_unknown)

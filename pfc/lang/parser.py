@@ -418,7 +418,7 @@ class _Build(Transformer):
         for key, value, _ in c:
             values.setdefault(key, value)
         body = m.Body(*(values.get(k) for k in m.BODY_KEYS), self._span(meta),
-                      tuple((k, span) for k, _, span in c))
+                      tuple((k, span) for k, _, span in c), tuple((k, v) for k, v, _ in c))
         return ("body", body, self._span(meta))
 
     def body_entry(self, meta, c):

@@ -186,12 +186,14 @@ class _Printer:
                 self.add(2, f"{c.name} {text}{comma}", _line(c.span))
             self.add(1, "}", _end(r.stride_classes[-1].span), closing=True)
         if r.body is not None:
-            b, at_entry = r.body, dict(r.body.spans).get
+            b = r.body
             self.add(1, "body {", at("body"))
-            for key in m.BODY_KEYS:
-                value = getattr(b, key)
-                if value is not None:
-                    self.add(2, f"{key} {num(value)}", _line(at_entry(key)))
+            # as written, unknown and repeated entries too (the checks report them); a body
+            # made by code has only its fields
+            entries = b.entries or [(k, getattr(b, k)) for k in m.BODY_KEYS if getattr(b, k) is not None]
+            spans = [span for _, span in b.spans] if b.entries else [dict(b.spans).get(k) for k, _ in entries]
+            for (key, value), span in zip(entries, spans):
+                self.add(2, f"{key} {num(value)}", _line(span))
             self.add(1, "}", _end(b.span), closing=True)
         for c in r.commands:
             parts = []
