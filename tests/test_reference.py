@@ -84,6 +84,19 @@ SMALL["overlap"] = _edit(
      "mode Run initial {\n    on Avoid\n    -> Calm when dist[2] <= near\n    -> Wary when dist[0] <= near\n}\n"
      "mode Wary {\n    on Avoid\n    -> Run when dist[1] >= far\n    -> Calm when dist[2] >= mid\n}\n"
      "mode Calm {\n    -> Run when dist[0] >= far\n    -> Wary when dist[1] >= mid\n}\n"))
+# what mutation testing of lower.py found no spec using: a transition with no priority before
+# one of priority 1 (both fire when dist[0] and dist[1] read near: "none counts as 0", so the
+# second wins), a guard that is the literal `false`, and `within` spreads whose directions
+# fall inside them, not on their edge (45 degrees within 60; 90 and 135 within 135)
+SMALL["priorities-literals"] = _edit(
+    MINI, ("        -> Blocked when dist[1] <= near\n",
+           "        -> Blocked when dist[1] <= near\n        -> Clear when dist[0] <= near priority 1\n"),
+    ("        -> Clear when dist[1] >= far\n",
+     "        -> Clear when false\n        -> Clear when dist[1] >= far or (true and dist[0] >= far)\n"))
+SMALL["spreads-inside"] = _edit(
+    (ROOT / "specs" / "hexapod.pf").read_text(encoding="utf-8"),
+    ("peak at bearing(heading): TOP, within 45: 6, within 90: 2, else 0",
+     "peak at bearing(heading): TOP, within 60: 6, within 135: 2, else 0"))
 SMALL["timed-events"] = _edit(SMALL["timed-events"],
                               ("mode Run initial {\n    on Avoid\n}", "mode Run initial {\n    on Avoid\n    -> Wary on stuck\n}"))
 

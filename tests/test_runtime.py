@@ -196,7 +196,7 @@ def test_bad_readings_raise_before_any_state_changes(bad, message):
     assert ctl.tick == 0 and ctl.step(reading()).tick == 1
 
 
-@pytest.mark.parametrize("heading", [10 ** 9, -10 ** 9, 10 ** 9 + 1, -10 ** 9 - 1])
+@pytest.mark.parametrize("heading", [10 ** 9, -10 ** 9, 10 ** 9 + 1, -10 ** 9 - 1, 1e9, -1e9, 1.5e9, -1e12])
 def test_a_compass_reading_of_a_billion_degrees_either_way_is_refused(heading):
     """No robot's bearing is that large (tick.LARGEST): an integer at the bound is refused on
     both sides, as a float there would be."""
@@ -389,3 +389,24 @@ def test_a_sensor_of_more_elements_than_cpython_keeps_small_ints_for_is_read_by_
     assert tick.receivers("ir", [None] * 300, count, None) == ((0,) * 300, (None,) * 300)
     frames = [None] * 299 + [{"beam": "short", "id": 4}]
     assert tick.receivers("ir", frames, count, None) == ((0,) * 299 + (2,), (None,) * 299 + (4,))
+
+
+def test_a_frame_is_read_by_the_value_of_its_beam_not_the_identity_of_the_string():
+    """A frame decoded off a serial line carries strings made at run time, not the interned
+    literals of the code: `beam is "wide"` would read such a wide beam as short (mutation
+    testing, tick.py `receiver`)."""
+    from pfc.runtime import tick
+    literals, made = ("wide", "short"), ("".join(["wi", "de"]), "".join(["sh", "ort"]))
+    assert made == literals and all(a is not b for a, b in zip(made, literals))    # equal, not the same
+    for target in (None, 2):
+        for beam, level in zip(made, (1, 2)):
+            assert tick.receiver("ir", {"beam": beam, "id": 2}, target) == (level, 2)
+            assert tick.receiver("ir", [{"beam": beam, "id": 2}], target) == (level, 2)
+
+
+@pytest.mark.parametrize("route", [["a"], [1.5], [True], [1, False], "12", 12])
+def test_a_route_of_anything_but_landmark_ids_is_refused(route):
+    from pfc.runtime import tick
+    with pytest.raises(ValueError, match="the mission's `route` must be a list of landmark IDs"):
+        tick.mission_of({"route": route})
+    assert tick.mission_of({"route": [1, 2, 300]})[0] == (1, 2, 300)
