@@ -255,9 +255,28 @@ def test_reference_agrees_on_every_bundled_spec(path, with_route):
     _check(str(path), with_route)
 
 
+ROUTED = {"spreads-inside"}       # its peaks point along the mission's legs
+
+
 @pytest.mark.parametrize("name", sorted(SMALL))
 def test_reference_agrees_on_small_specs(name):
-    _check(name, False)
+    _check(name, name in ROUTED)
+
+
+def test_literal_guards_and_priorities_step_as_worked_out_by_hand():
+    """priorities-literals, scripted: the states worked out by hand from docs/language.md, and
+    both controllers held to them (random sequences rarely stay in Blocked on readings that
+    are not far, where `when false` would show)."""
+    spec, package = _loaded("priorities-literals")
+    readings = [{"dist": d} for d in ([50.0, 10.0, 50.0],    # Clear -> Blocked (dist[1] near)
+                                      [30.0, 30.0, 30.0],    # stays: `when false` never fires
+                                      [10.0, 10.0, 50.0],    # stays: neither far
+                                      [50.0, 30.0, 50.0],    # `true and dist[0] >= far`: Clear
+                                      [10.0, 10.0, 50.0])]   # both fire: priority 1 beats none
+    ref = Reference(spec, None, "potential")
+    assert [ref.step(r)["module_states"]["Avoid"] for r in readings] == \
+        ["Blocked", "Blocked", "Blocked", "Clear", "Clear"]
+    assert run_both(spec, package, None, "potential", None, readings) == len(readings)
 
 
 @pytest.mark.parametrize("k", range(MUTANTS))
