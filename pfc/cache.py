@@ -26,7 +26,7 @@ _code = None
 
 
 def _code_digest() -> str:
-    """pfc's own files (what any of the checks could read), once per process: about 2 ms."""
+    """pfc's own files (all of the parse and the checks), once per process: about 2 ms."""
     global _code
     if _code is None:
         import jinja2
