@@ -55,6 +55,17 @@ def key(sources: dict[str, str], *options) -> str:
     return digest.hexdigest()
 
 
+def kept(sources: dict[str, str], compute, *options):
+    """compute()'s answer for the files `sources` and the stage and settings `options`: read
+    back when it was kept, else worked out and kept. (No answer is None.)"""
+    k = key(sources, *options)
+    found = load(k)
+    if found is None:
+        found = compute()
+        store(k, found)
+    return found
+
+
 def folder() -> str | None:
     """This user's own cache folder, or None when there is none to be had."""
     if os.environ.get("PFC_NO_CACHE"):

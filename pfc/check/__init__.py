@@ -43,12 +43,7 @@ def check_report(spec: m.Spec, exhaustive: bool, sources: dict[str, str] | None 
     if sources is None:
         return _judged(spec, exhaustive)
     from .. import cache
-    k = cache.key(sources, "check", exhaustive)
-    kept = cache.load(k)
-    if kept is None:
-        kept = _judged(spec, exhaustive)
-        cache.store(k, kept)
-    return kept
+    return cache.kept(sources, lambda: _judged(spec, exhaustive), "check", exhaustive)
 
 
 def _judged(spec: m.Spec, exhaustive: bool) -> tuple[list[Diagnostic], Report]:

@@ -80,12 +80,7 @@ def _load_file(path: str, loaded: Loaded, files: list[m.SpecFile], chain: tuple[
 def _parsed(text: str, path: str):
     """parse_text's answer, kept between commands for the same path and text and the same pfc."""
     from .. import cache
-    k = cache.key({path: text}, "parse")
-    kept = cache.load(k)
-    if kept is None:
-        kept = parse_text(text, path)
-        cache.store(k, kept)
-    return kept
+    return cache.kept({path: text}, lambda: parse_text(text, path), "parse")
 
 
 _SINGLE = {m.Robot: "robot", m.Arbiter: "arbiter", m.Subsumption: "subsumption",
