@@ -136,6 +136,11 @@ def corners(x: float, y: float, heading: float, size, front=None) -> list[tuple[
 
 
 def inside(px: float, py: float, polygon) -> bool:
+    """Even-odd: is the point inside the polygon (a list of corners)?"""
+    x0: float
+    y0: float
+    x1: float
+    y1: float
     hit = False
     n = len(polygon)
     for i in range(n):
@@ -188,9 +193,8 @@ def footprint_hits(segments, obstacles, x: float, y: float, heading: float, size
     """Does the footprint at this pose touch a segment, or sit inside an obstacle? `boxes`, the
     obstacles' bounding boxes if given, spare testing the obstacles far from the centre.
 
-    The even-odd test of a segment's ends against the footprint's corners (`inside`) and the
-    test of its crossing an edge (each pair of ends on either side of the other's line) are
-    written out here on plain floats: this runs once or more every tick."""
+    The test of a segment crossing an edge (each pair of ends on either side of the other's
+    line) is written out here on plain floats: this runs once or more every tick."""
     w: float
     length: float
     w, length = size
@@ -208,16 +212,9 @@ def footprint_hits(segments, obstacles, x: float, y: float, heading: float, size
     ay: float
     bx: float
     by: float
-    px: float
-    py: float
     for x0, y0, x1, y1 in close:
-        for px, py in ((x0, y0), (x1, y1)):         # an end inside the footprint (`inside`)
-            hit = False
-            for (ax, ay), (bx, by) in edges:
-                if (ay > py) != (by > py) and px < ax + (py - ay) * (bx - ax) / (by - ay):
-                    hit = not hit
-            if hit:
-                return True
+        if inside(x0, y0, box) or inside(x1, y1, box):      # an end inside the footprint
+            return True
         for (ax, ay), (bx, by) in edges:          # an edge crossing it
             if ((x1 - x0) * (ay - y0) - (y1 - y0) * (ax - x0) > 0) != \
                     ((x1 - x0) * (by - y0) - (y1 - y0) * (bx - x0) > 0) and \
