@@ -109,6 +109,7 @@ class _Verifier:
         self.truth_cache: dict = {}
         self.overlaps: dict = {}
         self.incomplete: dict = {}
+        self.carried = self.property_tests()
         self.choices = self.level_choices(self.low.level_tests)
         self.priorities = [[_compiled_priorities(spec, st) for st in mod.states] for mod in spec.modules]
         # every sensor at its first level, as `assemble` starts from
@@ -117,10 +118,7 @@ class _Verifier:
         self.compass = max((k for k, s in enumerate(self.low.sensors) if s["kind"] == "compass"), default=None)
         # each module's readings need tell apart only the levels its own code compares (and the
         # properties its outcomes carry); the other elements of its sensors are one class
-        carried = self.property_tests()
-        self.module_choices = [self.level_choices(_merge(self.low.module_tests.get(k, {}),
-                                                         *(t for sensors, t in carried if sensors & self.uses[k])))
-                               for k in range(len(spec.modules))]
+        self.module_choices = [self.level_choices(self.low.module_tests.get(k, {})) for k in range(len(spec.modules))]
 
     def property_tests(self) -> list[tuple[frozenset, dict]]:
         """Per property: (the sensors its verdict reads, the comparisons it makes of them)."""
@@ -143,7 +141,7 @@ class _Verifier:
         that element give the same guards, vectors and verdicts. Landmark levels also decide
         which receiver names the landmark, so all of theirs are tried.
         """
-        tests = _merge(tests, *(t for _, t in self.property_tests()))
+        tests = _merge(tests, *(t for _, t in self.carried))
         choices = {}
         for k, s in enumerate(self.low.sensors):
             if s["kind"] != "distance":
