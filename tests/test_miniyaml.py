@@ -7,7 +7,7 @@ import yaml
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from pfc.runtime.miniyaml import loads
+from pfc.runtime.miniyaml import YamlSubsetError, loads
 
 from conftest import ROOT
 
@@ -20,13 +20,22 @@ def test_reads_the_bundled_files_like_pyyaml(path):
     assert loads(text) == yaml.safe_load(text)
 
 
+def test_a_flow_mapping_key_alone_has_no_value():
+    text = "a: {b: 1, c, d: [2]}\nb: {e}\n"
+    assert loads(text) == yaml.safe_load(text) == {"a": {"b": 1, "c": None, "d": [2]}, "b": {"e": None}}
+
+
 def test_a_mission_file():
     text = 'route: [1, 2, 3]   # ids\nbearings: {"1-2": 0, "2-3": 90.5}\n'
     assert loads(text) == yaml.safe_load(text) == {"route": [1, 2, 3], "bearings": {"1-2": 0, "2-3": 90.5}}
 
 
 keys = st.from_regex(r"[a-z][a-z_]{0,6}", fullmatch=True).filter(lambda k: k not in ("true", "false", "null", "yes", "no", "on", "off", "y", "n"))
-scalars = st.one_of(st.integers(-10 ** 6, 10 ** 6), st.booleans(), keys,
+# strings PyYAML writes quoted (they would read as another type, or hold `, `, `: `, ` #`, a
+# bracket) or plain with a `#` no space precedes: the reader's quoted and comment paths
+awkward = st.one_of(st.sampled_from(["yes", "No", "017", "1:30", "1e3", "null", "", "-", " lead", "1-2"]),
+                    st.from_regex(r"[a-z]{1,3}(#|# | #|, |: |\[|\]|\{|\}|,)[a-z]{0,3}", fullmatch=True))
+scalars = st.one_of(st.integers(-10 ** 6, 10 ** 6), st.booleans(), keys, awkward,
                     st.floats(-1e6, 1e6, allow_nan=False).map(lambda f: round(f, 3)))
 flow = st.recursive(scalars, lambda inner: st.one_of(st.lists(inner, max_size=3),
                                                      st.dictionaries(keys, inner, max_size=3)), max_leaves=6)
@@ -46,6 +55,35 @@ def test_pyyaml_output_round_trips(doc, flow_style):
 def test_flow_documents_round_trip(doc):
     text = yaml.safe_dump(doc, default_flow_style=True, sort_keys=False, width=10 ** 6)
     assert loads(text) == doc
+
+
+comment = st.from_regex(r"[ -~]{0,12}", fullmatch=True)
+
+
+@given(documents, st.data())
+def test_comments_where_yaml_allows_them(doc, data):
+    """A `#` after a space, or at a line's start, begins a comment, whatever its column."""
+    lines = []
+    for line in yaml.safe_dump(doc, default_flow_style=None, sort_keys=False).splitlines():
+        if data.draw(st.booleans()):
+            lines.append(" " * data.draw(st.integers(0, 5)) + "#" + data.draw(comment))
+        if data.draw(st.booleans()):
+            line += " " * data.draw(st.integers(1, 4)) + "#" + data.draw(comment)
+        lines.append(line)
+    text = "\n".join(lines) + "\n"
+    assert loads(text) == yaml.safe_load(text) == doc
+
+
+@pytest.mark.parametrize("text, said", [
+    ("a: [1, 2", "unclosed `[`"), ("a: {b: 1", "unclosed `{`"), ("a: [1, {b: [2]", "unclosed `{`"),
+    ("- [x, y", "unclosed `[`"), ("a: 'x", "unclosed `'`"), ('a: [1, "x]', 'unclosed `"`'),
+    ("a: [1, 2] 3", "unexpected `3` after '[1, 2]'"), ("a: 'x' y", "unexpected `y` after \"'x'\"")])
+def test_a_broken_value_is_refused_naming_its_line(text, said):
+    with pytest.raises(yaml.YAMLError):
+        yaml.safe_load(text)
+    with pytest.raises(YamlSubsetError) as e:
+        loads("# first\n" + text)
+    assert str(e.value).startswith(f"line 2: {said}"), e.value
 
 
 TRICKY = ["017", "0x1f", "-0x1F", "1_000", "1:30", "190:20:30", "1:30.5", "1e3", "1.5e+3", "1.5e3", ".inf", "-.inf",

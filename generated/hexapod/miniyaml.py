@@ -4,7 +4,8 @@
 
 Block mappings by indentation, flow mappings `{a: 1, b: [2, 3]}` and flow lists, `- item`
 block lists whose items are scalars or flow collections, plain and quoted scalars, `#`
-comments. Plain scalars resolve as YAML 1.1 and PyYAML resolve them (`017` is 15, `1e3` a
+comments. In a block, a plain scalar runs to the end of its line (`a: x, y]` is "x, y]"), and
+nothing may follow a flow collection or a quoted scalar. Plain scalars resolve as YAML 1.1 and PyYAML resolve them (`017` is 15, `1e3` a
 string, `yes` true), anything else is a string. Where PyYAML is installed the run
 loop uses it instead; the tests check that both read pfc's files the same.
 """
@@ -93,27 +94,34 @@ def _flow(text: str, pos: int = 0):
     while pos < len(text) and text[pos] == " ":
         pos += 1
     if pos < len(text) and text[pos] in "[{":
-        closing = "]" if text[pos] == "[" else "}"
+        opening = text[pos]
+        closing = "]" if opening == "[" else "}"
         items, pos = ([] if closing == "]" else {}), pos + 1
         while True:
             while pos < len(text) and text[pos] in " ,":
                 pos += 1
             if pos >= len(text):
-                raise YamlSubsetError(f"unclosed `{text[pos - 1:pos] or '['}` in {text!r}")
+                raise YamlSubsetError(f"unclosed `{opening}` in {text!r}")
             if text[pos] == closing:
                 return items, pos + 1
             if closing == "]":
                 value, pos = _flow(text, pos)
                 items.append(value)
             else:
-                colon = text.index(":", pos)
-                key = _scalar(text[pos:colon])
-                value, pos = _flow(text, colon + 1)
-                items[key] = value
+                end = pos
+                while end < len(text) and text[end] not in ":,}":
+                    end += 1
+                key = _scalar(text[pos:end])
+                if text[end:end + 1] == ":":
+                    items[key], pos = _flow(text, end + 1)
+                else:                   # `{a, b: 1}`: a key alone has no value
+                    items[key], pos = None, end
     end = pos
     quote = text[pos] if pos < len(text) and text[pos] in "\"'" else None
     if quote:
-        end = text.index(quote, pos + 1) + 1
+        end = text.find(quote, pos + 1) + 1
+        if not end:
+            raise YamlSubsetError(f"unclosed `{quote}` in {text!r}")
     else:
         while end < len(text) and text[end] not in ",]}":
             end += 1
@@ -133,9 +141,16 @@ def loads(text: str):
 
 
 def _value(text: str, number: int):
-    """A flow value on line `number`, its errors naming the line."""
+    """The value after `key:` or `- ` on line `number`, its errors naming the line: a flow
+    collection or a quoted scalar, nothing after it, or else a plain scalar to the line's end
+    (in a block, `,` and brackets are part of it: `a: x, y]` is "x, y]")."""
     try:
-        return _flow(text)[0]
+        if text[0] not in "[{\"'":
+            return _scalar(text)
+        value, end = _flow(text)
+        if text[end:].strip():
+            raise YamlSubsetError(f"unexpected `{text[end:].strip()}` after {text[:end]!r}")
+        return value
     except YamlSubsetError as e:
         raise YamlSubsetError(f"line {number}: {e}") from None
 
