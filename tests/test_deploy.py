@@ -497,3 +497,59 @@ def test_an_ssh_that_fails_or_dies_by_a_signal_fails_the_deploy_at_once(package,
                        capture_output=True, text=True, timeout=60)
     assert r.returncode == 1 and f"ssh robot@127.0.0.1 failed ({code})" in r.stderr, r.stderr
     assert (tmp_path / "calls").read_text().split() == ["ssh", "ssh"]     # the probe, then the failed mkdir
+
+
+@pytest.mark.parametrize("how", ["kill -9 $$", "exit 1"])
+def test_a_copy_that_fails_or_dies_by_a_signal_fails_the_deploy_and_is_cleaned_up(package, tmp_path, how):
+    """scp killed by a signal (a negative code) is a failed copy too: the half copy is removed
+    and nothing goes live."""
+    from conftest import pfc_command
+
+    fake = tmp_path / "bin"
+    fake.mkdir()
+    for tool, does in (("ssh", "exit 0"), ("scp", how)):       # every remote command succeeds, the copy does not
+        (fake / tool).write_text(f"#!/bin/sh\necho {tool} >> {tmp_path / 'calls'}\n{does}\n")
+        (fake / tool).chmod(0o755)
+    env = dict(os.environ, PATH=f"{fake}{os.pathsep}{os.environ['PATH']}")
+    r = subprocess.run(pfc_command() + ["deploy", str(package), "--to", "robot@127.0.0.1:/srv/pfc"], env=env,
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 1 and "copying to robot@127.0.0.1 failed" in r.stderr, r.stderr
+    assert "the live version is unchanged" in r.stderr
+    # the probe, mkdir, the copy, then the half copy removed: no hash check, no swap
+    assert (tmp_path / "calls").read_text().split() == ["ssh", "ssh", "scp", "ssh"]
+
+
+@pytest.mark.parametrize("text", ['{"generator": "another tool", "files": {}}', "[1, 2]", '"pfc"'])
+def test_a_manifest_pfc_compile_did_not_write_is_refused(package, tmp_path, text):
+    (package / "manifest.json").write_text(text)
+    target = tmp_path / "robot"
+    r = run_pfc("deploy", str(package), "--to", str(target))
+    assert r.returncode == 1 and "manifest.json was not written by pfc compile" in r.stderr, r.stderr
+    assert "Traceback" not in r.stderr and not target.exists()
+
+
+@pytest.mark.parametrize("target, said", [
+    ("-" + "h" * 100 + ":/robot", f"{'-' + 'h' * 59!r} is not a host: it starts with `-`"),
+    ("me@-" + "h" * 100 + ":/robot", f"{'me@-' + 'h' * 56!r} is not a host: it starts with `-`"),
+    ("robot:-" + "d" * 100, f"{'-' + 'd' * 59!r} is not a folder on the robot: it starts with `-`")])
+def test_a_long_hostile_target_is_quoted_cut_at_60_characters(target, said):
+    from pfc.deploy import DeployError, parse_target
+    with pytest.raises(DeployError) as e:
+        parse_target(target)
+    assert str(e.value) == said
+
+
+@pytest.mark.parametrize("action, said", [("--list", "nothing is deployed here"),
+                                          ("--rollback", "no previous version to roll back to")])
+def test_listing_or_rolling_back_over_an_ssh_killed_by_a_signal_fails(tmp_path, action, said):
+    """Not an empty list, and not a rollback: an ssh that died said nothing about the robot."""
+    from conftest import pfc_command
+
+    fake = tmp_path / "bin"
+    fake.mkdir()
+    (fake / "ssh").write_text("#!/bin/sh\nkill -9 $$\n")
+    (fake / "ssh").chmod(0o755)
+    env = dict(os.environ, PATH=f"{fake}{os.pathsep}{os.environ['PATH']}")
+    r = subprocess.run(pfc_command() + ["deploy", "--to", "robot@127.0.0.1:/srv/pfc", action], env=env,
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 1 and f"robot@127.0.0.1:/srv/pfc: {said}" in r.stderr and not r.stdout, r
