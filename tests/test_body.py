@@ -35,6 +35,20 @@ def test_the_spec_as_it_was_is_blind_at_the_front_corners(tmp_path):
     assert "no element forbid it" in found["direction BL"].message
 
 
+def test_where_no_element_sees_a_zone_the_mount_suggested_is_its_middle_just_inside_the_edge(tmp_path):
+    """Worked out by hand from the zones the notes give: the body is 30 cm long, the distance
+    sensors' range starts at 10 cm, so a new element sits 10 + 1 cm inside the edge (x = 15 - 11),
+    across from the middle of the blind span."""
+    found = warnings_of(tmp_path, BEFORE)
+    fl, b = found["direction FL"].notes, found["direction B"].notes
+    assert fl[fl.index("blind: ahead of the front edge (x +15), y -11.5 .. +9.5 cm, up to 3.74 cm out") + 1] == \
+        "  to close it: no element sees it: mount one that forbids FL at (4, -1) looking 0 degrees, " \
+        "11 cm inside the edge so that its range starts before it"          # y: (-11.5 + 9.5) / 2
+    assert b[b.index("blind: behind the rear edge (x -15), y -11.5 .. +11.5 cm, up to 1.50 cm out") + 1] == \
+        "  to close it: no element sees it: mount one that forbids B at (-4, 0) looking 180 degrees, " \
+        "11 cm inside the edge so that its range starts before it"
+
+
 def test_the_suggested_guards_close_the_front_corners(tmp_path):
     fixed = BEFORE.replace("guards   R  FR  FR   F  FL  FL   L   B", "guards   R  FR  FR+F   F  FL+F  FL   L   B")
     assert fixed != BEFORE
