@@ -1,7 +1,11 @@
 """The body check (pfc/check/body.py): blind zones where the paper's spec has them, none where a
 guard closes them, and each zone confirmed by the simulator as a place the robot really hits."""
 
+import math
+
 import pytest
+from hypothesis import assume, example, given, settings
+from hypothesis import strategies as st
 
 from pfc import model as m
 from pfc.check import body
@@ -43,10 +47,33 @@ def test_where_no_element_sees_a_zone_the_mount_suggested_is_its_middle_just_ins
     fl, b = found["direction FL"].notes, found["direction B"].notes
     assert fl[fl.index("blind: ahead of the front edge (x +15), y -11.5 .. +9.5 cm, up to 3.74 cm out") + 1] == \
         "  to close it: no element sees it: mount one that forbids FL at (4, -1) looking 0 degrees, " \
-        "11 cm inside the edge so that its range starts before it"          # y: (-11.5 + 9.5) / 2
+        "11 cm inside the edge, so that its range starts before it"          # y: (-11.5 + 9.5) / 2
     assert b[b.index("blind: behind the rear edge (x -15), y -11.5 .. +11.5 cm, up to 1.50 cm out") + 1] == \
         "  to close it: no element sees it: mount one that forbids B at (-4, 0) looking 180 degrees, " \
-        "11 cm inside the edge so that its range starts before it"
+        "11 cm inside the edge, so that its range starts before it"
+
+
+AT = "at     -90 -60 -30   0  30  60  90 180"
+
+
+@pytest.mark.parametrize("at, reach, blind, mount", [
+    # the left element turned to 60 degrees: the left side is seen by none; y = 11.5 - 11
+    (AT.replace(" 90 180", " 60 180"), "10", ("direction BR", "beside the left side (y +11.5), x -15.0 .. -2.0 cm"),
+     "mount one that forbids BR at (-8.5, 0.5) looking 90 degrees, 11 cm inside the edge, so that"),
+    (AT.replace("-90 -60", "-60 -60"), "10", ("direction L", "beside the right side (y -11.5), x -15.0 .. -2.0 cm"),
+     "mount one that forbids L at (-8.5, -0.5) looking -90 degrees, 11 cm inside the edge, so that"),
+    # a range that starts 40 cm out, beyond the 23 cm width: at the opposite edge, not 41 cm inside
+    (AT.replace(" 90 180", " 60 180"), "40", ("direction BR", "beside the left side (y +11.5), x -15.0 .. -2.0 cm"),
+     "mount one that forbids BR at (-8.5, -11.5) looking 90 degrees, 23 cm inside the edge, as far back as "
+     "the body allows: its range starts 40 cm out"),
+    (AT, "40", ("direction B", "behind the rear edge (x -15), y -11.5 .. +11.5 cm"),
+     "mount one that forbids B at (15, 0) looking 180 degrees, 30 cm inside the edge, as far back as"),
+])
+def test_a_side_no_element_sees_gets_a_mount_on_that_side(tmp_path, at, reach, blind, mount):
+    found = warnings_of(tmp_path, BEFORE.replace(AT, at).replace("range 10 .. 80", f"range {reach} .. 80"))
+    notes = found[blind[0]].notes
+    [i] = [i for i, n in enumerate(notes) if n.startswith("blind: " + blind[1])]
+    assert mount in notes[i + 1], notes[i + 1]
 
 
 def test_the_suggested_guards_close_the_front_corners(tmp_path):
@@ -89,6 +116,21 @@ def test_a_blind_corner_is_one_the_simulated_robot_walks_into(tmp_path, guards, 
     assert not sim.blocked or d.direction in warned, (d.direction, warned)
 
 
+def test_each_direction_moves_the_body_as_its_command_walks():
+    """Hand oracle from specs/quadruped.pf: `gait rotate left 3` pivots 3 degrees counter-clockwise
+    a period (right: clockwise); crawls travel 0.15 cm a stride level, F evening the strides
+    (no turn) and B backwards."""
+    low = lower(load(str(ROOT / "specs/quadruped.pf")).spec)
+    moves = {name: body.motions(low, d) for d, name in enumerate(low.directions)}
+    turn = math.radians(3)
+    assert moves["L"] == moves["BL"] == [(0.0, turn)] and moves["R"] == moves["BR"] == [(0.0, -turn)]
+    assert all(w == 0 and v > 0 for v, w in moves["F"]) and all(w == 0 and v < 0 for v, w in moves["B"])
+    levels = sorted({round(v / 0.15 * 2) / 2 for v, _ in moves["F"]})
+    assert levels == [5, 6, 7, 8, 9, 10]        # even strides from the start's 5 up to the top level, 10
+    # FL walks forward or pivots left, never turning right
+    assert (0.0, turn) in moves["FL"] and all(v > 0 and w >= 0 for v, w in moves["FL"] if v)
+
+
 def test_no_collision_property_means_nothing_to_check(tmp_path):
     assert warnings_of(tmp_path, MINI) == {}
 
@@ -102,6 +144,66 @@ def test_what_forbids_a_direction_comes_from_the_proved_properties():
         [(sel, "<=", "near"), (m.Select("dist", 3), "<=", "danger")]
     assert body.forbidders(m.Or((no, no))) is None            # a choice of conditions forbids nothing surely
     assert body.forbidders(m.InState("Avoid", "Urgent")) is None
+
+
+def windows_of(spec):
+    low = lower(spec)
+    return {(name, e.index): e.windows for name, group in body.elements(spec, low).items() for e in group}
+
+
+@pytest.mark.parametrize("first", ["assert never selects B",                          # no distance in it
+                                   "assert selects B only when any dist <= near or Avoid in Urgent"])   # not a conjunction
+def test_a_property_that_forbids_nothing_by_distance_leaves_the_others_counted(tmp_path, first):
+    """Put before the collision properties, a property the body check cannot read (it skips it)
+    changes no element's windows."""
+    as_is = load(write(tmp_path, BEFORE)).spec
+    at = BEFORE.index("assert never selects each dist <= near")
+    before = load(write(tmp_path, BEFORE[:at] + first + "\n" + BEFORE[at:])).spec
+    assert len(before.properties) == len(as_is.properties) + 1
+    assert windows_of(before) == windows_of(as_is) and any(windows_of(as_is).values())
+
+
+@settings(max_examples=300)
+@given(st.tuples(*[st.floats(-30, 30, allow_nan=False)] * 4))
+@example((16.0, 0.0, 25.0, 0.0))        # pointing away, the box within a length behind it
+@example((0.0, 20.0, 0.0, 12.0))        # towards it, stopping short
+@example((-20.0, 0.0, 20.0, 0.0))       # through it
+@example((0.0, 12.0, 20.0, 12.0))       # beside it, parallel
+def test_a_segment_meets_the_body_exactly_when_it_has_a_point_inside_or_crosses_an_edge(seg):
+    """Oracle: orientation tests against the box's four edges, not the clipping body.py does."""
+    (x0, y0, x1, y1), hl, hw = seg, 15.0, 11.5
+
+    def inside(x, y):
+        return -hl <= x <= hl and -hw <= y <= hw
+
+    def orient(a, b, c):
+        v = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
+        return (v > 1e-9) - (v < -1e-9)
+
+    def crosses(p, q, a, b):
+        return orient(p, q, a) * orient(p, q, b) < 0 and orient(a, b, p) * orient(a, b, q) < 0
+
+    corners = [(-hl, -hw), (hl, -hw), (hl, hw), (-hl, hw)]
+    edges = list(zip(corners, corners[1:] + corners[:1]))
+    p, q = (x0, y0), (x1, y1)
+    expected = inside(*p) or inside(*q) or any(crosses(p, q, a, b) for a, b in edges)
+    margin = min(abs(abs(c) - h) for c, h in ((x0, hl), (x1, hl), (y0, hw), (y1, hw)))
+    assume(margin > 1e-6)           # a point on an edge: either answer is a touch
+    assert body._segment_meets_box((p, q), hl, hw) == expected
+
+
+@pytest.mark.parametrize("turn", [-30.0, 0.0, 45.0])
+def test_a_corner_probe_is_a_square_at_the_apex_bisected_by_the_turned_normal(turn):
+    apex, n = (15.0, 2.0), (1.0, 0.0)
+    edges = body.corner_probe(apex, n, turn)
+    pts = [a for a, _ in edges]
+    s = body.PROBE_CM
+    assert pts[0] == apex and [b for _, b in edges] == pts[1:] + pts[:1]
+    for (a, b) in edges:
+        assert math.dist(a, b) == pytest.approx(s)
+    assert math.dist(pts[0], pts[2]) == pytest.approx(s * math.sqrt(2))       # a square, not a rhombus
+    far = math.atan2(pts[2][1] - apex[1], pts[2][0] - apex[0])
+    assert math.degrees(far) == pytest.approx(turn)
 
 
 def test_straight_walks_even_the_strides_so_the_robot_is_never_far_from_even(tmp_path):

@@ -345,14 +345,14 @@ def suggestion(zone, elems: list[Element], d: int, low: Lowered) -> str:
     width, length = low.body[0], low.body[1]
     mid, back = (a + b) / 2, lo_range + 1
     angle = {"front": 0, "left": 90, "rear": 180, "right": -90}[side]
-    if side in ("front", "rear"):
-        x = (length / 2 - back) * (1 if side == "front" else -1)
-        point = (max(-length / 2, min(length / 2, x)), mid)
-    else:
-        y = (width / 2 - back) * (1 if side == "left" else -1)
-        point = (mid, max(-width / 2, min(width / 2, y)))
+    across = length if side in ("front", "rear") else width     # the body, measured along the look
+    inside = min(back, across)                                  # no further back than the opposite edge
+    at = (across / 2 - inside) * (1 if side in ("front", "left") else -1)
+    point = (at, mid) if side in ("front", "rear") else (mid, at)
+    why = "so that its range starts before it" if inside == back else \
+        f"as far back as the body allows: its range starts {lo_range:g} cm out, more than the body's {across:g} cm"
     return (f"no element sees it: mount one that forbids {name} at ({point[0]:g}, {point[1]:g}) "
-            f"looking {angle:g} degrees, {back:g} cm inside the edge so that its range starts before it")
+            f"looking {angle:g} degrees, {inside:g} cm inside the edge, {why}")
 
 
 def check(spec: m.Spec, low: Lowered) -> list[Diagnostic]:
