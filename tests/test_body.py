@@ -206,6 +206,54 @@ def test_a_corner_probe_is_a_square_at_the_apex_bisected_by_the_turned_normal(tu
     assert math.degrees(far) == pytest.approx(turn)
 
 
+MIRROR = {"F": "F", "FL": "FR", "L": "R", "BL": "BR", "B": "B", "BR": "BL", "R": "L", "FR": "FL"}
+
+
+def test_a_mirror_symmetric_robot_has_mirror_symmetric_blind_zones():
+    """quadruped_before.pf is its own mirror image (mounts at +-a, guards and Table 1 mirrored),
+    so what direction d misses on one side, its mirror misses on the other, point for point."""
+    spec = load(str(ROOT / "tests/specs/quadruped_before.pf")).spec
+    low = lower(spec)
+    elems = [e for group in body.elements(spec, low).values() for e in group]
+    side = {"front": "front", "rear": "rear", "left": "right", "right": "left"}
+    checked = 0
+    for d, name in enumerate(low.directions):
+        mirrored = low.directions.index(MIRROR[name])
+
+        def spots(k):
+            return body.blind_spots(low, k, [e for e in elems if k in e.windows])
+        here = sorted((s, round(a, 6), round(depth, 6), len(hidden)) for s, a, depth, hidden in spots(d))
+        there = sorted((side[s], round(-a if s in ("front", "rear") else a, 6), round(depth, 6), len(hidden))
+                       for s, a, depth, hidden in spots(mirrored))
+        assert here == there, name
+        checked += len(here)
+    assert checked > 100
+
+
+def test_a_wall_probe_is_a_face_either_side_of_its_point_unless_it_cuts_the_body():
+    body_dims = (23.0, 30.0)            # width, length: the front edge at x = 15
+    s = body.PROBE_CM
+    [(a, b)] = body.wall_probe((15.1, 0.0), (1.0, 0.0), 0.0, body_dims)    # just ahead, along the edge
+    assert a == pytest.approx((15.1, -s)) and b == pytest.approx((15.1, s))
+    assert body.wall_probe((15.1, 0.0), (1.0, 0.0), 90.0, body_dims) is None      # across the edge: into the body
+    # by the corner (15, 11.5), tilted: one way the face runs out past the corner, the other back
+    # across the front edge, down to (5.1, -5.7)
+    assert body.wall_probe((15.1, 11.6), (1.0, 0.0), 30.0, body_dims) is not None
+    assert body.wall_probe((15.1, 11.6), (1.0, 0.0), -30.0, body_dims) is None
+
+
+def test_the_distances_a_level_covers_are_its_thresholds_within_the_range():
+    """near < 20, mid < 40, far, in a range of 10 .. 80 cm: by hand."""
+    sensor = {"thresholds": [20, 40], "range": (10, 80)}
+    far = (40, pytest.approx(80 + 1e-9))
+    assert body._windows(sensor, {0}) == [(10, 20)]
+    assert body._windows(sensor, {1}) == [(20, 40)]
+    assert body._windows(sensor, {2}) == [far]
+    assert body._windows(sensor, {0, 2}) == [(10, 20), far]
+    assert body._windows({"thresholds": [5, 20], "range": (10, 80)}, {0}) == []      # below the range: nothing
+    assert body._windows({"thresholds": [20, 40], "range": None}, {0}) == [(0, 20)]     # no range: from 0
+
+
 def test_straight_walks_even_the_strides_so_the_robot_is_never_far_from_even(tmp_path):
     loaded = load(write(tmp_path, BEFORE))
     before = body.reachable_strides(lower(loaded.spec))
