@@ -499,15 +499,22 @@ def test_an_ssh_that_fails_or_dies_by_a_signal_fails_the_deploy_at_once(package,
     assert (tmp_path / "calls").read_text().split() == ["ssh", "ssh"]     # the probe, then the failed mkdir
 
 
-@pytest.mark.parametrize("how", ["kill -9 $$", "exit 1"])
-def test_a_copy_that_fails_or_dies_by_a_signal_fails_the_deploy_and_is_cleaned_up(package, tmp_path, how):
+# a fake ssh whose remote commands all succeed, or all but the removal of a half copy
+SSH_SUCCEEDS = "exit 0"
+SSH_CANNOT_CLEAN_UP = 'for a; do last=$a; done\ncase "$last" in "rm -rf "*) echo "rm: busy" >&2; exit 1;; esac\nexit 0'
+
+
+@pytest.mark.parametrize("how, ssh", [("kill -9 $$", SSH_SUCCEEDS), ("exit 1", SSH_SUCCEEDS),
+                                      ("exit 1", SSH_CANNOT_CLEAN_UP)],
+                         ids=["scp killed", "scp failed", "scp and the removal failed"])
+def test_a_copy_that_fails_or_dies_by_a_signal_fails_the_deploy_and_is_cleaned_up(package, tmp_path, how, ssh):
     """scp killed by a signal (a negative code) is a failed copy too: the half copy is removed
-    and nothing goes live."""
+    and nothing goes live. The copy's failure is what is said, even when the removal fails too."""
     from conftest import pfc_command
 
     fake = tmp_path / "bin"
     fake.mkdir()
-    for tool, does in (("ssh", "exit 0"), ("scp", how)):       # every remote command succeeds, the copy does not
+    for tool, does in (("ssh", ssh), ("scp", how)):
         (fake / tool).write_text(f"#!/bin/sh\necho {tool} >> {tmp_path / 'calls'}\n{does}\n")
         (fake / tool).chmod(0o755)
     env = dict(os.environ, PATH=f"{fake}{os.pathsep}{os.environ['PATH']}")
@@ -529,6 +536,7 @@ def test_a_manifest_pfc_compile_did_not_write_is_refused(package, tmp_path, text
 
 
 @pytest.mark.parametrize("target, said", [
+    ("-x:/robot", "'-x' is not a host: it starts with `-`"),
     ("-" + "h" * 100 + ":/robot", f"{'-' + 'h' * 59!r} is not a host: it starts with `-`"),
     ("me@-" + "h" * 100 + ":/robot", f"{'me@-' + 'h' * 56!r} is not a host: it starts with `-`"),
     ("robot:-" + "d" * 100, f"{'-' + 'd' * 59!r} is not a folder on the robot: it starts with `-`")])
@@ -539,17 +547,32 @@ def test_a_long_hostile_target_is_quoted_cut_at_60_characters(target, said):
     assert str(e.value) == said
 
 
+@pytest.mark.parametrize("how", ["kill -9 $$", "exit 1"])
 @pytest.mark.parametrize("action, said", [("--list", "nothing is deployed here"),
                                           ("--rollback", "no previous version to roll back to")])
-def test_listing_or_rolling_back_over_an_ssh_killed_by_a_signal_fails(tmp_path, action, said):
+def test_listing_or_rolling_back_over_an_ssh_that_fails_or_dies_fails(tmp_path, action, said, how):
     """Not an empty list, and not a rollback: an ssh that died said nothing about the robot."""
     from conftest import pfc_command
 
     fake = tmp_path / "bin"
     fake.mkdir()
-    (fake / "ssh").write_text("#!/bin/sh\nkill -9 $$\n")
+    (fake / "ssh").write_text(f"#!/bin/sh\n{how}\n")
     (fake / "ssh").chmod(0o755)
     env = dict(os.environ, PATH=f"{fake}{os.pathsep}{os.environ['PATH']}")
     r = subprocess.run(pfc_command() + ["deploy", "--to", "robot@127.0.0.1:/srv/pfc", action], env=env,
                        capture_output=True, text=True, timeout=60)
     assert r.returncode == 1 and f"robot@127.0.0.1:/srv/pfc: {said}" in r.stderr and not r.stdout, r
+
+
+def test_an_ssh_failure_says_what_the_remote_side_printed(package, tmp_path):
+    """ssh's message is on stderr; a remote command may say why on stdout only."""
+    from conftest import pfc_command
+
+    fake = tmp_path / "bin"
+    fake.mkdir()
+    (fake / "ssh").write_text('#!/bin/sh\nfor a; do last=$a; done\ncase "$last" in mkdir*) echo "disk full"; exit 3;; esac\n')
+    (fake / "ssh").chmod(0o755)
+    env = dict(os.environ, PATH=f"{fake}{os.pathsep}{os.environ['PATH']}")
+    r = subprocess.run(pfc_command() + ["deploy", str(package), "--to", "robot@127.0.0.1:/srv/pfc"], env=env,
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 1 and "ssh robot@127.0.0.1 failed (3): disk full" in r.stderr, r.stderr
