@@ -230,6 +230,19 @@ def test_a_mirror_symmetric_robot_has_mirror_symmetric_blind_zones():
     assert checked > 100
 
 
+@pytest.mark.parametrize("p, v, w, t, moved", [
+    ((15.0, 0.0), 0.0, math.pi / 2, 1.0, (-15.0, 15.0)),      # a quarter turn about the centre: to (0, 15)
+    ((0.0, 10.0), 0.0, math.pi / 2, 1.0, (-10.0, -10.0)),     # (0, 10) to (-10, 0)
+    ((15.0, 0.0), 0.0, math.pi / 2, 0.5, (15 * math.cos(math.pi / 4) - 15, 15 * math.sin(math.pi / 4))),
+    ((7.0, -3.0), 2.0, 0.0, 1.0, (2.0, 0.0)),                 # straight: every point moves the same
+    ((7.0, -3.0), 2.0, 0.0, 0.5, (1.0, 0.0)),
+    # an arc: the centre moves 2 cm along the chord, at half the 0.2 rad turn, and p turns with it
+    ((10.0, 0.0), 2.0, 0.2, 1.0, (10 * math.cos(0.2) + 2 * math.cos(0.1) - 10, 10 * math.sin(0.2) + 2 * math.sin(0.1))),
+])
+def test_a_body_point_moves_by_the_turn_about_the_centre_and_the_chord(p, v, w, t, moved):
+    assert body.displacement(p, v, w, t) == pytest.approx(moved)
+
+
 def test_a_wall_probe_is_a_face_either_side_of_its_point_unless_it_cuts_the_body():
     body_dims = (23.0, 30.0)            # width, length: the front edge at x = 15
     s = body.PROBE_CM
