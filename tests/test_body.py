@@ -2,6 +2,7 @@
 guard closes them, and each zone confirmed by the simulator as a place the robot really hits."""
 
 import math
+import types
 
 import pytest
 from hypothesis import assume, example, given, settings
@@ -241,6 +242,30 @@ def test_a_mirror_symmetric_robot_has_mirror_symmetric_blind_zones():
 ])
 def test_a_body_point_moves_by_the_turn_about_the_centre_and_the_chord(p, v, w, t, moved):
     assert body.displacement(p, v, w, t) == pytest.approx(moved)
+
+
+def test_a_point_seen_as_deep_as_it_walks_is_still_blind_where_a_turn_sweeps_it_further(monkeypatch):
+    """A crawl of 1 cm and a pivot of 0.3 rad; a guard that sees what lies within 1.2 cm of the
+    front edge. The crawl's band is seen everywhere, but the pivot swings the front's right-hand
+    part further out than that: blind there, and only there."""
+    class SeesNear:
+        def sees(self, probe, d):
+            return min(x for (x, _), _ in probe) <= 15 + 1.2
+    monkeypatch.setattr(body, "motions", lambda low, d: [(1.0, 0.0), (0.0, 0.3)])
+    low = types.SimpleNamespace(body=(23.0, 30.0, 23.0, 0.15))
+    front = [(along, depth) for side, along, depth, _ in body.blind_spots(low, 0, [SeesNear()]) if side == "front"]
+    # out at the corner (15, -11.5) after the turn: 15 cos 0.3 + 11.5 sin 0.3 - 15
+    assert front and max(depth for _, depth in front) == pytest.approx(15 * math.cos(0.3) + 11.5 * math.sin(0.3) - 15)
+    assert all(along < -6 for along, _ in front)    # out by more than 1.2 cm only below y = -6.3
+
+    class SeesNothing:
+        def sees(self, probe, d):
+            return False
+    # blind already as deep as the crawl walks: the corner probes there (2 depths x 5 turns) are
+    # what a suggested element must see; the pivot's wall probes further out are not added
+    corner = [hidden for side, along, _, hidden in body.blind_spots(low, 0, [SeesNothing()])
+              if side == "front" and along == -11.5]
+    assert [len(h) for h in corner] == [2 * len(body.CORNER_TURNS)]
 
 
 def test_a_wall_probe_is_a_face_either_side_of_its_point_unless_it_cuts_the_body():
