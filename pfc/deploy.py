@@ -32,12 +32,10 @@ class DeployError(Exception):
     """Why a deploy was refused or failed; nothing live was changed."""
 
 
-PACKAGE_FILE_LIMIT = 64 * 2 ** 20   # bytes: a generated file (the bundled specs' largest is 56 kB)
-
-
 def _sha(path: str) -> str:
-    """A regular file's SHA-256; a FIFO or device put in a package is refused, not read forever."""
-    return hashlib.sha256(read_file(path, PACKAGE_FILE_LIMIT)).hexdigest()
+    """A regular file's SHA-256, read as `file_problems` reads it before the copy (the same size
+    limit); a FIFO or device put in a package is refused, not read forever."""
+    return hashlib.sha256(read_file(path)).hexdigest()
 
 
 def verified_package(folder: str) -> tuple[str, dict]:
@@ -117,7 +115,7 @@ def _local_current(root: str) -> dict | None:
     version = os.path.basename(os.readlink(link))
     package = version.rsplit("-", 1)[0]
     try:
-        return {"version": version, "files": read_manifest(os.path.join(root, "versions", version, package))["files"]}
+        return {"version": version, "files": dict(read_manifest(os.path.join(root, "versions", version, package))["files"])}
     except (OSError, ValueError, KeyError, TypeError):
         return {"version": version, "files": {}}
 
@@ -256,8 +254,8 @@ def deploy_ssh(folder: str, host: str, root: str, options=(), dry_run: bool = Fa
     if probe.stdout.strip():
         first, _, rest = probe.stdout.partition("\n")
         try:
-            current = {"version": os.path.basename(first.strip()), "files": json.loads(rest)["files"]}
-        except (ValueError, KeyError):
+            current = {"version": os.path.basename(first.strip()), "files": dict(json.loads(rest)["files"])}
+        except (ValueError, KeyError, TypeError):        # not JSON, not a mapping, or no files in it
             current = {"version": os.path.basename(first.strip()), "files": {}}
     steps = plan(package, manifest, current)
     if dry_run:

@@ -448,7 +448,7 @@ def test_deploy_lists_rolls_back_and_asks_for_a_reload_locally_and_over_ssh(pack
         assert (folder / "reload").read_text() == v2 + "\n"
         r = run_pfc("deploy", "--to", str(target), "--list", *extra)
         assert r.returncode == 0, (where, r.stderr)
-        assert sorted(r.stdout.splitlines()) == sorted([f"{v2}  (current)", f"{v1}  (previous)"]), (where, r.stdout)
+        assert r.stdout.splitlines() == [f"{v2}  (current)", f"{v1}  (previous)"], (where, r.stdout)   # newest first
         r = run_pfc("deploy", "--to", str(target), "--rollback", "--reload", *extra)
         assert r.returncode == 0, (where, r.stderr)
         assert os.readlink(folder / "current") == f"versions/{v1}" and os.readlink(folder / "previous") == f"versions/{v2}"
@@ -471,7 +471,9 @@ def test_the_dry_run_plan_names_exactly_the_files_added_removed_and_changed():
     from pfc.runtime.drivers import version_id
 
     manifest = json.loads((ROOT / "generated" / "quadruped" / "manifest.json").read_text())
-    live = dict(manifest["files"], **{"step.py": "0" * 64, "notes.txt": "1" * 64})
+    # the live version's hashes are read apart from the new ones, as a deploy reads them: equal strings, not the same objects
+    live = dict(json.loads((ROOT / "generated" / "quadruped" / "manifest.json").read_text())["files"],
+                **{"step.py": "0" * 64, "notes.txt": "1" * 64})
     del live["tables.py"]
     vid = version_id("quadruped", manifest)
     for old in ("quadruped-000000000000", "quadruped-ffffffffffff"):      # live ids before and after it
@@ -576,3 +578,32 @@ def test_an_ssh_failure_says_what_the_remote_side_printed(package, tmp_path):
     r = subprocess.run(pfc_command() + ["deploy", str(package), "--to", "robot@127.0.0.1:/srv/pfc"], env=env,
                        capture_output=True, text=True, timeout=60)
     assert r.returncode == 1 and "ssh robot@127.0.0.1 failed (3): disk full" in r.stderr, r.stderr
+
+
+@pytest.mark.parametrize("live", ["{broken", "{\"version\": 1}", "[1, 2]", "7"])
+def test_a_live_manifest_that_cannot_be_read_plans_every_file_as_added(package, tmp_path, live):
+    """Over ssh the live version's manifest is read by `cat`: broken, or without its files, the
+    plan still replaces the version and lists every file."""
+    from conftest import pfc_command
+
+    from pfc.runtime.drivers import version_id
+    fake = tmp_path / "bin"
+    fake.mkdir()
+    (fake / "ssh").write_text(f"#!/bin/sh\necho versions/quadruped-000000000000\necho '{live}'\n")
+    (fake / "ssh").chmod(0o755)
+    env = dict(os.environ, PATH=f"{fake}{os.pathsep}{os.environ['PATH']}")
+    r = subprocess.run(pfc_command() + ["deploy", str(package), "--to", "robot@127.0.0.1:/srv/pfc", "--dry-run"],
+                       env=env, capture_output=True, text=True, timeout=60)
+    manifest = json.loads((package / "manifest.json").read_text())
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.splitlines() == [f"dry run: replace quadruped-000000000000 with {version_id('quadruped', manifest)}"] + \
+        [f"  add {name}" for name in sorted(manifest["files"])]
+
+
+def test_a_package_file_larger_than_a_package_holds_is_refused_before_the_copy(package, tmp_path):
+    """The same limit before the copy and after it (drivers.read_file's): 4 MiB."""
+    with open(package / "tables.py", "ab") as f:
+        f.write(b"#" * (4 * 2 ** 20))
+    r = run_pfc("deploy", str(package), "--to", str(tmp_path / "robot"))
+    assert r.returncode == 1 and "tables.py cannot be read: is larger than 4 MiB" in r.stderr, r.stderr
+    assert not (tmp_path / "robot").exists()
