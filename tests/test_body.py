@@ -145,6 +145,12 @@ def test_what_forbids_a_direction_comes_from_the_proved_properties():
         [(sel, "<=", "near"), (m.Select("dist", 3), "<=", "danger")]
     assert body.forbidders(m.Or((no, no))) is None            # a choice of conditions forbids nothing surely
     assert body.forbidders(m.InState("Avoid", "Urgent")) is None
+    # `not any x <= near` is `no x <= near`; `not x <= near` of one element likewise
+    assert body.forbidders(m.Not(m.Quantified("any", sel, "<=", "near"))) == [(sel, "<=", "near")]
+    assert body.forbidders(m.Not(m.Compare(m.Select("dist", 3), "<=", "near"))) == [(m.Select("dist", 3), "<=", "near")]
+    # `not all` and `not no` hold for some element: a choice again
+    assert body.forbidders(m.Not(m.Quantified("all", sel, ">=", "mid"))) is None
+    assert body.forbidders(m.Not(no)) is None
 
 
 def windows_of(spec):
