@@ -77,7 +77,8 @@ def test_comments_where_yaml_allows_them(doc, data):
 @pytest.mark.parametrize("text, said", [
     ("a: [1, 2", "unclosed `[`"), ("a: {b: 1", "unclosed `{`"), ("a: [1, {b: [2]", "unclosed `{`"),
     ("- [x, y", "unclosed `[`"), ("a: 'x", "unclosed `'`"), ('a: [1, "x]', 'unclosed `"`'),
-    ("a: [1, 2] 3", "unexpected `3` after '[1, 2]'"), ("a: 'x' y", "unexpected `y` after \"'x'\"")])
+    ("'a\": 1", "unclosed `'`"), ("a: {'b: 1}", "unclosed `'`"), ("a: {'b\": 1}", "unclosed `'`"),
+    ("a: {\"b': 1}", 'unclosed `"`'), ("a: [1, 2] 3", "unexpected `3` after '[1, 2]'"), ("a: 'x' y", "unexpected `y` after \"'x'\"")])
 def test_a_broken_value_is_refused_naming_its_line(text, said):
     with pytest.raises(yaml.YAMLError):
         yaml.safe_load(text)

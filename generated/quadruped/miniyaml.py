@@ -31,7 +31,9 @@ class YamlSubsetError(ValueError):
 
 def _scalar(text: str):
     text = text.strip()
-    if len(text) >= 2 and text[0] == text[-1] and text[0] in "\"'":
+    if text[:1] in ("'", '"'):
+        if len(text) < 2 or text[-1] != text[0]:
+            raise YamlSubsetError(f"unclosed `{text[0]}` in {text!r}")
         return text[1:-1]
     if text in _WORDS:
         return _WORDS[text]
@@ -172,13 +174,14 @@ def _block(lines, i, indent):
         if ":" not in text:
             raise YamlSubsetError(f"line {number}: expected `key: value`")
         key, _, rest = text.partition(":")
+        key = _value(key, number) if key.lstrip()[:1] in ("'", '"') else _scalar(key)
         i += 1
         if rest.strip():
-            out[_scalar(key)] = _value(rest.strip(), number)
+            out[key] = _value(rest.strip(), number)
         elif i < len(lines) and (lines[i][0] > indent or
                                  (lines[i][0] == indent and lines[i][1].startswith("- "))):
             # a nested block, or a list at the key's own indentation (as PyYAML writes them)
-            out[_scalar(key)], i = _block(lines, i, lines[i][0])
+            out[key], i = _block(lines, i, lines[i][0])
         else:
-            out[_scalar(key)] = None
+            out[key] = None
     return out, i
