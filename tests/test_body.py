@@ -274,6 +274,24 @@ def test_a_point_seen_as_deep_as_it_walks_is_still_blind_where_a_turn_sweeps_it_
     assert [len(h) for h in corner] == [2 * len(body.CORNER_TURNS)]
 
 
+def test_an_element_sees_what_its_ray_meets_at_a_distance_inside_a_window():
+    e = body.Element("dist", 0, (0.0, 0.0), 0.0)         # at the centre, looking along +x
+    e.windows[0] = [(10.0, 20.0)]                         # forbids direction 0 from 10 cm to under 20
+
+    def face(x, reverse=False):
+        ends = ((x, -5.0), (x, 5.0))
+        return [ends[::-1] if reverse else ends]
+    assert e.distance(face(15.5)) == 15.5 and e.distance(face(15.5, reverse=True)) == 15.5   # met from either side
+    assert e.sees(face(10.0), 0) and e.sees(face(19.99), 0)
+    assert not e.sees(face(20.0), 0) and not e.sees(face(9.99), 0)     # 20 reads `mid`: near < 20
+    assert not e.sees(face(15.0), 1)                                    # a direction it does not forbid
+    assert e.distance(face(-15.0)) == math.inf                          # behind it
+    assert e.distance([((5.0, 1.0), (9.0, 3.0))]) == math.inf           # beside the ray
+    assert e.distance(face(12.0) + face(18.0, reverse=True)) == 12.0    # the nearest of several
+    turned = body.Element("dist", 1, (1.0, 2.0), 90.0)                  # along +y from (1, 2)
+    assert turned.distance([((-3.0, 12.0), (5.0, 12.0))]) == pytest.approx(10.0)
+
+
 def test_a_wall_probe_is_a_face_either_side_of_its_point_unless_it_cuts_the_body():
     body_dims = (23.0, 30.0)            # width, length: the front edge at x = 15
     s = body.PROBE_CM
