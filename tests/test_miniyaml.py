@@ -25,6 +25,19 @@ def test_a_flow_mapping_key_alone_has_no_value():
     assert loads(text) == yaml.safe_load(text) == {"a": {"b": 1, "c": None, "d": [2]}, "b": {"e": None}}
 
 
+def test_a_key_with_nothing_after_it_is_null_unless_a_block_follows():
+    text = "a:\nb: 1\nc:\n  d: 2\ne:\n- 3\nf:\n"
+    assert loads(text) == yaml.safe_load(text) == {"a": None, "b": 1, "c": {"d": 2}, "e": [3], "f": None}
+
+
+def test_a_line_indented_where_nothing_opened_a_block_is_refused_naming_it():
+    text = "a: 1\n# note\n  b: 2\n"
+    with pytest.raises(yaml.YAMLError):
+        yaml.safe_load(text)
+    with pytest.raises(YamlSubsetError, match="^line 3: unexpected indentation$"):
+        loads(text)
+
+
 def test_a_mission_file():
     text = 'route: [1, 2, 3]   # ids\nbearings: {"1-2": 0, "2-3": 90.5}\n'
     assert loads(text) == yaml.safe_load(text) == {"route": [1, 2, 3], "bearings": {"1-2": 0, "2-3": 90.5}}
