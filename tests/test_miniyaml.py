@@ -30,6 +30,14 @@ def test_a_key_with_nothing_after_it_is_null_unless_a_block_follows():
     assert loads(text) == yaml.safe_load(text) == {"a": None, "b": 1, "c": {"d": 2}, "e": [3], "f": None}
 
 
+def test_a_list_left_of_its_key_is_not_that_keys():
+    text = "a:\n  b:\n- 1\n"
+    with pytest.raises(yaml.YAMLError):
+        yaml.safe_load(text)
+    with pytest.raises(YamlSubsetError, match="^line 3: expected `key: value`$"):
+        loads(text)
+
+
 def test_a_line_indented_where_nothing_opened_a_block_is_refused_naming_it():
     text = "a: 1\n# note\n  b: 2\n"
     with pytest.raises(yaml.YAMLError):
@@ -91,7 +99,8 @@ def test_comments_where_yaml_allows_them(doc, data):
     ("a: [1, 2", "unclosed `[`"), ("a: {b: 1", "unclosed `{`"), ("a: [1, {b: [2]", "unclosed `{`"),
     ("- [x, y", "unclosed `[`"), ("a: 'x", "unclosed `'`"), ('a: [1, "x]', 'unclosed `"`'),
     ("'a\": 1", "unclosed `'`"), ("a: {'b: 1}", "unclosed `'`"), ("a: {'b\": 1}", "unclosed `'`"),
-    ("a: {\"b': 1}", 'unclosed `"`'), ("a: [1, 2] 3", "unexpected `3` after '[1, 2]'"), ("a: 'x' y", "unexpected `y` after \"'x'\"")])
+    ("a: {\"b': 1}", 'unclosed `"`'), ("a: [" + "1, " * 100, "unclosed `[`"),    # past 256 characters
+    ("a: [1, 2] 3", "unexpected `3` after '[1, 2]'"), ("a: 'x' y", "unexpected `y` after \"'x'\"")])
 def test_a_broken_value_is_refused_naming_its_line(text, said):
     with pytest.raises(yaml.YAMLError):
         yaml.safe_load(text)
