@@ -292,6 +292,16 @@ def test_an_element_sees_what_its_ray_meets_at_a_distance_inside_a_window():
     assert turned.distance([((-3.0, 12.0), (5.0, 12.0))]) == pytest.approx(10.0)
 
 
+def test_only_a_crawl_towards_a_side_walks_into_it_a_turn_only_sweeps():
+    """depths(): (walked, swept). Backing while turning left swings the front's right-hand
+    corner 1.74 cm out, but it is the turn that carries it there, not the crawl."""
+    corner, front = (15.0, -11.5), (1.0, 0.0)
+    out = 15 * math.cos(0.3) + 11.5 * math.sin(0.3) - 1.0 * math.cos(0.15) - 15
+    assert body.depths(corner, front, [(-1.0, 0.3)]) == pytest.approx((0.0, out))
+    assert body.depths(corner, front, [(1.0, 0.0)]) == pytest.approx((1.0, 1.0))         # straight ahead
+    assert body.depths(corner, front, [(-1.0, 0.0)]) == pytest.approx((0.0, 0.0))        # straight back
+
+
 def test_a_wall_probe_is_a_face_either_side_of_its_point_unless_it_cuts_the_body():
     body_dims = (23.0, 30.0)            # width, length: the front edge at x = 15
     s = body.PROBE_CM
