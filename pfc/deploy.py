@@ -115,7 +115,8 @@ def _local_current(root: str) -> dict | None:
     version = os.path.basename(os.readlink(link))
     package = version.rsplit("-", 1)[0]
     try:
-        return {"version": version, "files": dict(read_manifest(os.path.join(root, "versions", version, package))["files"])}
+        live = read_manifest(os.path.join(root, "versions", version, package))
+        return {"version": version, "files": dict(live["files"])}
     except (OSError, ValueError, KeyError, TypeError):
         return {"version": version, "files": {}}
 

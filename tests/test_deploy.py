@@ -572,7 +572,8 @@ def test_an_ssh_failure_says_what_the_remote_side_printed(package, tmp_path):
 
     fake = tmp_path / "bin"
     fake.mkdir()
-    (fake / "ssh").write_text('#!/bin/sh\nfor a; do last=$a; done\ncase "$last" in mkdir*) echo "disk full"; exit 3;; esac\n')
+    (fake / "ssh").write_text('#!/bin/sh\nfor a; do last=$a; done\n'
+                              'case "$last" in mkdir*) echo "disk full"; exit 3;; esac\n')
     (fake / "ssh").chmod(0o755)
     env = dict(os.environ, PATH=f"{fake}{os.pathsep}{os.environ['PATH']}")
     r = subprocess.run(pfc_command() + ["deploy", str(package), "--to", "robot@127.0.0.1:/srv/pfc"], env=env,
@@ -596,7 +597,8 @@ def test_a_live_manifest_that_cannot_be_read_plans_every_file_as_added(package, 
                        env=env, capture_output=True, text=True, timeout=60)
     manifest = json.loads((package / "manifest.json").read_text())
     assert r.returncode == 0, r.stderr
-    assert r.stdout.splitlines() == [f"dry run: replace quadruped-000000000000 with {version_id('quadruped', manifest)}"] + \
+    vid = version_id("quadruped", manifest)
+    assert r.stdout.splitlines() == [f"dry run: replace quadruped-000000000000 with {vid}"] + \
         [f"  add {name}" for name in sorted(manifest["files"])]
 
 

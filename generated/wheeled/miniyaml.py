@@ -5,9 +5,10 @@
 Block mappings by indentation, flow mappings `{a: 1, b: [2, 3]}` and flow lists, `- item`
 block lists whose items are scalars or flow collections, plain and quoted scalars, `#`
 comments. In a block, a plain scalar runs to the end of its line (`a: x, y]` is "x, y]"), and
-nothing may follow a flow collection or a quoted scalar. Plain scalars resolve as YAML 1.1 and PyYAML resolve them (`017` is 15, `1e3` a
-string, `yes` true), anything else is a string. Where PyYAML is installed the run
-loop uses it instead; the tests check that both read pfc's files the same.
+nothing may follow a flow collection or a quoted scalar. Plain scalars resolve as YAML 1.1 and
+PyYAML resolve them (`017` is 15, `1e3` a string, `yes` true), anything else is a string. Where
+PyYAML is installed the run loop uses it instead; the tests check that both read pfc's files
+the same.
 """
 
 from __future__ import annotations
