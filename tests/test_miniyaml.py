@@ -25,6 +25,11 @@ def test_a_flow_mapping_key_alone_has_no_value():
     assert loads(text) == yaml.safe_load(text) == {"a": {"b": 1, "c": None, "d": [2]}, "b": {"e": None}}
 
 
+@pytest.mark.parametrize("text", ["a:\n- 1\n- 2\n", "- 1\n- [2, 3]\n", "a:\n  b:\n  - x\n", "a:\n  - 1\nb: 2\n"])
+def test_a_block_list_at_the_end_of_the_document_or_of_its_block(text):
+    assert loads(text) == yaml.safe_load(text)
+
+
 def test_a_key_with_nothing_after_it_is_null_unless_a_block_follows():
     text = "a:\nb: 1\nc:\n  d: 2\ne:\n- 3\nf:\n"
     assert loads(text) == yaml.safe_load(text) == {"a": None, "b": 1, "c": {"d": 2}, "e": [3], "f": None}
@@ -61,7 +66,11 @@ scalars = st.one_of(st.integers(-10 ** 6, 10 ** 6), st.booleans(), keys, awkward
 flow = st.recursive(scalars, lambda inner: st.one_of(st.lists(inner, max_size=3),
                                                      st.dictionaries(keys, inner, max_size=3)), max_leaves=6)
 # the subset: block mappings of mappings, whose leaves are scalars, lists or flow collections
-documents = st.recursive(st.dictionaries(keys, st.one_of(scalars, st.lists(scalars, max_size=4)), max_size=4),
+# non-empty lists drawn apart: hypothesis favours the empty one, which PyYAML writes `[]`, and
+# then hardly a document held a block list (1 in 100; the ones at a document's end are tested
+# by hand below). A new empty list each time: one shared list would be written as an alias.
+documents = st.recursive(st.dictionaries(keys, st.one_of(scalars, st.lists(scalars, min_size=1, max_size=4),
+                                                         st.builds(list)), max_size=4),
                          lambda inner: st.dictionaries(keys, st.one_of(inner, scalars), min_size=1, max_size=3),
                          max_leaves=6)
 
