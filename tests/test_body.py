@@ -159,7 +159,9 @@ def windows_of(spec):
 
 
 @pytest.mark.parametrize("first", ["assert never selects B",                          # no distance in it
-                                   "assert selects B only when any dist <= near or Avoid in Urgent"])  # an `or`
+                                   "assert selects B only when any dist <= near or Avoid in Urgent",  # an `or`
+                                   "assert never selects each ir == short",              # receivers, not distances
+                                   "assert selects B only when no ir == short"])
 def test_a_property_that_forbids_nothing_by_distance_leaves_the_others_counted(tmp_path, first):
     """Put before the collision properties, a property the body check cannot read (it skips it)
     changes no element's windows."""

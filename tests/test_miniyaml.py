@@ -25,7 +25,8 @@ def test_a_flow_mapping_key_alone_has_no_value():
     assert loads(text) == yaml.safe_load(text) == {"a": {"b": 1, "c": None, "d": [2]}, "b": {"e": None}}
 
 
-@pytest.mark.parametrize("text", ["a:\n- 1\n- 2\n", "- 1\n- [2, 3]\n", "a:\n  b:\n  - x\n", "a:\n  - 1\nb: 2\n"])
+@pytest.mark.parametrize("text", ["a:\n- 1\n- 2\n", "- 1\n- [2, 3]\n", "a:\n  b:\n  - x\n", "a:\n  - 1\nb: 2\n",
+                                  "a:\n  [1, 2]\nb:\n  {c: 1}\n"])        # a flow collection as a nested block
 def test_a_block_list_at_the_end_of_the_document_or_of_its_block(text):
     assert loads(text) == yaml.safe_load(text)
 
