@@ -26,7 +26,9 @@ def test_a_flow_mapping_key_alone_has_no_value():
 
 
 @pytest.mark.parametrize("text", ["a:\n- 1\n- 2\n", "- 1\n- [2, 3]\n", "a:\n  b:\n  - x\n", "a:\n  - 1\nb: 2\n",
-                                  "a:\n  [1, 2]\nb:\n  {c: 1}\n"])        # a flow collection as a nested block
+                                  "a:\n  [1, 2]\nb:\n  {c: 1}\n",         # a flow collection as a nested block
+                                  "a:\n" + " " * 300 + "b: 1\n" + " " * 300 + "c: [2]\n",     # deeper than 256
+                                  "a:\n" + " " * 300 + "k:\n" + (" " * 300 + "- 1\n") * 2])
 def test_a_block_list_at_the_end_of_the_document_or_of_its_block(text):
     assert loads(text) == yaml.safe_load(text)
 
@@ -110,6 +112,7 @@ def test_comments_where_yaml_allows_them(doc, data):
     ("- [x, y", "unclosed `[`"), ("a: 'x", "unclosed `'`"), ('a: [1, "x]', 'unclosed `"`'),
     ("'a\": 1", "unclosed `'`"), ("a: {'b: 1}", "unclosed `'`"), ("a: {'b\": 1}", "unclosed `'`"),
     ("a: {\"b': 1}", 'unclosed `"`'), ("a: [" + "1, " * 100, "unclosed `[`"),    # past 256 characters
+    ("a: {b:", "unclosed `{`"),
     ("a: [1, 2] 3", "unexpected `3` after '[1, 2]'"), ("a: 'x' y", "unexpected `y` after \"'x'\"")])
 def test_a_broken_value_is_refused_naming_its_line(text, said):
     with pytest.raises(yaml.YAMLError):
