@@ -294,6 +294,19 @@ def test_an_element_sees_what_its_ray_meets_at_a_distance_inside_a_window():
     assert turned.distance([((-3.0, 12.0), (5.0, 12.0))]) == pytest.approx(10.0)
 
 
+def test_the_outline_runs_along_the_four_edges_corner_to_corner():
+    low = types.SimpleNamespace(body=(23.0, 31.0, 23.0, 0.15))       # an odd length: the front at x = 15.5
+    points = body.outline(low)
+    edge = {"front": (0, 15.5), "rear": (0, -15.5), "left": (1, 11.5), "right": (1, -11.5)}
+    for side, (axis, at) in edge.items():
+        mine = [p for s, _, p, _ in points if s == side]
+        assert all(p[axis] == at for p in mine), side
+        across = sorted(p[1 - axis] for p in mine)
+        half = 11.5 if axis == 0 else 15.5
+        assert across[0] == -half and across[-1] == half             # corner to corner
+        assert max(b - a for a, b in zip(across, across[1:])) <= body.GRID_CM * 1.05
+
+
 def test_only_a_crawl_towards_a_side_walks_into_it_a_turn_only_sweeps():
     """depths(): (walked, swept). Backing while turning left swings the front's right-hand
     corner 1.74 cm out, but it is the turn that carries it there, not the crawl."""
