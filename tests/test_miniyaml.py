@@ -33,6 +33,13 @@ def test_a_block_list_at_the_end_of_the_document_or_of_its_block(text):
     assert loads(text) == yaml.safe_load(text)
 
 
+def test_a_compact_json_mission():
+    """JSON is YAML: a mission written by a JSON encoder without spaces reads the same."""
+    import json
+    text = json.dumps({"route": [1, 2, 3], "bearings": {"1-2": 0, "2-3": 90.5}}, separators=(",", ":"))
+    assert loads(text) == yaml.safe_load(text) == json.loads(text)
+
+
 def test_a_document_of_300_lines():
     text = "".join(f"k{i}: {i}\n" for i in range(300))
     assert loads(text) == yaml.safe_load(text)
@@ -117,7 +124,7 @@ def test_comments_where_yaml_allows_them(doc, data):
     ("- [x, y", "unclosed `[`"), ("a: 'x", "unclosed `'`"), ('a: [1, "x]', 'unclosed `"`'),
     ("'a\": 1", "unclosed `'`"), ("a: {'b: 1}", "unclosed `'`"), ("a: {'b\": 1}", "unclosed `'`"),
     ("a: {\"b': 1}", 'unclosed `"`'), ("a: [" + "1, " * 100, "unclosed `[`"),    # past 256 characters
-    ("a: {b:", "unclosed `{`"), ("a: {" + "k" * 300, "unclosed `{`"),
+    ("a: {b:", "unclosed `{`"), ("a: {': 1}", "unclosed `'`"), ("a: {" + "k" * 300, "unclosed `{`"),
     ("a: [1, 2] 3", "unexpected `3` after '[1, 2]'"), ("a: 'x' y", "unexpected `y` after \"'x'\"")])
 def test_a_broken_value_is_refused_naming_its_line(text, said):
     with pytest.raises(yaml.YAMLError):
