@@ -151,6 +151,7 @@ def test_what_forbids_a_direction_comes_from_the_proved_properties():
     # `not all` and `not no` hold for some element: a choice again
     assert body.forbidders(m.Not(m.Quantified("all", sel, ">=", "mid"))) is None
     assert body.forbidders(m.Not(no)) is None
+    assert body.forbidders(m.Quantified("any", sel, "<=", "near")) is None    # some element: a choice
 
 
 def windows_of(spec):
@@ -274,6 +275,13 @@ def test_a_point_seen_as_deep_as_it_walks_is_still_blind_where_a_turn_sweeps_it_
     corner = [hidden for side, along, _, hidden in body.blind_spots(low, 0, [SeesNothing()])
               if side == "front" and along == -11.5]
     assert [len(h) for h in corner] == [2 * len(body.CORNER_TURNS)]
+    assert sorted({probe[0][0][0] for probe in corner[0]}) == [15.5, 16.0]      # apexes half and all the way
+    # the pivot sweeps the sides: faces there lie at most WALL_TURN (30 degrees) off the side, both ways
+    turns = {round(math.degrees(math.atan2(b[1] - a[1], b[0] - a[0])) % 180, 6)
+             for side, _, _, hidden in body.blind_spots(low, 0, [SeesNothing()]) if side == "left"
+             for probe in hidden if len(probe) == 1 for a, b in probe}
+    # (those turned towards the body cut it, and are not made)
+    assert turns <= {150.0, 165.0, 0.0, 15.0, 30.0} and {0.0, 150.0} <= turns
 
 
 def test_an_element_sees_what_its_ray_meets_at_a_distance_inside_a_window():
@@ -290,6 +298,7 @@ def test_an_element_sees_what_its_ray_meets_at_a_distance_inside_a_window():
     assert e.distance(face(-15.0)) == math.inf                          # behind it
     assert e.distance([((5.0, 1.0), (9.0, 3.0))]) == math.inf           # beside the ray
     assert e.distance(face(12.0) + face(18.0, reverse=True)) == 12.0    # the nearest of several
+    assert e.distance(face(0.5)) == 0.5                                 # however near
     turned = body.Element("dist", 1, (1.0, 2.0), 90.0)                  # along +y from (1, 2)
     assert turned.distance([((-3.0, 12.0), (5.0, 12.0))]) == pytest.approx(10.0)
 
@@ -305,6 +314,8 @@ def test_the_outline_runs_along_the_four_edges_corner_to_corner():
         half = 11.5 if axis == 0 else 15.5
         assert across[0] == -half and across[-1] == half             # corner to corner
         assert max(b - a for a, b in zip(across, across[1:])) <= body.GRID_CM * 1.05
+    assert body.describe("front", -1.0, 1.0, 0.5, low.body).startswith("ahead of the front edge (x +15.5)")
+    assert body.describe("rear", -1.0, 1.0, 0.5, low.body).startswith("behind the rear edge (x -15.5)")
 
 
 def test_only_a_crawl_towards_a_side_walks_into_it_a_turn_only_sweeps():
