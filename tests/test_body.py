@@ -69,9 +69,13 @@ AT = "at     -90 -60 -30   0  30  60  90 180"
      "the body allows: its range starts 40 cm out"),
     (AT, "40", ("direction B", "behind the rear edge (x -15), y -11.5 .. +11.5 cm"),
      "mount one that forbids B at (15, 0) looking 180 degrees, 30 cm inside the edge, as far back as"),
+    # no range given: it starts at the element, so 1 cm inside is enough
+    (AT, None, ("direction B", "behind the rear edge (x -15), y -11.5 .. +11.5 cm"),
+     "mount one that forbids B at (-14, 0) looking 180 degrees, 1 cm inside the edge, so that"),
 ])
 def test_a_side_no_element_sees_gets_a_mount_on_that_side(tmp_path, at, reach, blind, mount):
-    found = warnings_of(tmp_path, BEFORE.replace(AT, at).replace("range 10 .. 80", f"range {reach} .. 80"))
+    reach = f"range {reach} .. 80" if reach else ""
+    found = warnings_of(tmp_path, BEFORE.replace(AT, at).replace("range 10 .. 80", reach))
     notes = found[blind[0]].notes
     [i] = [i for i, n in enumerate(notes) if n.startswith("blind: " + blind[1])]
     assert mount in notes[i + 1], notes[i + 1]

@@ -189,8 +189,9 @@ class Element:
     """One distance element: where its ray starts and goes, and for each direction it forbids,
     the distances at which it does (from the proved properties)."""
 
-    def __init__(self, sensor: str, index: int, origin, angle: float):
+    def __init__(self, sensor: str, index: int, origin, angle: float, guards=()):
         self.sensor, self.index = sensor, index
+        self.guards = tuple(guards)         # the directions the spec has it guard
         self.origin = origin
         self.angle = angle
         self.ray = (math.cos(math.radians(angle)), math.sin(math.radians(angle)))
@@ -200,8 +201,12 @@ class Element:
         return _first_hit(self.origin[0], self.origin[1], self.ray[0], self.ray[1], probe)
 
     def sees(self, probe, d: int) -> bool:
+        return self.within(probe, self.windows.get(d, ()))
+
+    def within(self, probe, windows) -> bool:
+        """Whether the ray meets the probe at a distance inside one of `windows`."""
         t = self.distance(probe)
-        return any(lo <= t < hi for lo, hi in self.windows.get(d, ()))
+        return any(lo <= t < hi for lo, hi in windows)
 
     def label(self) -> str:
         return f"{self.sensor}[{self.index}]"
@@ -251,8 +256,9 @@ def elements(spec: m.Spec, low: Lowered) -> dict[str, list[Element]]:
     """Every distance element, with the windows in which the spec's properties have it forbid
     each direction; an empty dict when no property forbids anything by distance."""
     names = [s["name"] for s in low.sensors]
-    out = {s["name"]: [Element(s["name"], e, (s["origins"] or [(0.0, 0.0)] * s["count"])[e], s["mounts"][e])
-                       for e in range(s["count"])] for s in low.sensors if s["kind"] == "distance"}
+    out = {s["name"]: [Element(s["name"], e, (s["origins"] or [(0.0, 0.0)] * s["count"])[e], s["mounts"][e],
+                               s["guards"][e]) for e in range(s["count"])]
+           for s in low.sensors if s["kind"] == "distance"}
     used = False
     for prop in spec.properties:
         if isinstance(prop, m.NeverSelects) and prop.each is not None:
@@ -337,9 +343,8 @@ def suggestion(zone, elems: list[Element], d: int, low: Lowered) -> str:
         windows = [w for d2, ws in e.windows.items() if d2 != d for w in ws]
         if d in e.windows or not windows:
             continue
-        if all(any(lo <= e.distance(x) < hi for lo, hi in windows) for x in probes):
-            sensor = next(s for s in low.sensors if s["name"] == e.sensor)
-            guards = "+".join(low.directions[g] for g in sensor["guards"][e.index])
+        if all(e.within(x, windows) for x in probes):
+            guards = "+".join(low.directions[g] for g in e.guards)
             return f"{e.label()} (at {e.angle:g} degrees) sees it: let it guard {name} too (`{guards}+{name}`)"
     lo_range = min((s["range"][0] for s in low.sensors if s["kind"] == "distance" and s["range"]), default=0)
     width, length = low.body[0], low.body[1]
