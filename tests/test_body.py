@@ -69,6 +69,8 @@ AT = "at     -90 -60 -30   0  30  60  90 180"
      "the body allows: its range starts 40 cm out"),
     (AT, "40", ("direction B", "behind the rear edge (x -15), y -11.5 .. +11.5 cm"),
      "mount one that forbids B at (15, 0) looking 180 degrees, 30 cm inside the edge, as far back as"),
+    (AT, "5", ("direction B", "behind the rear edge (x -15), y -11.5 .. +11.5 cm"),     # an odd start: 5 + 1
+     "mount one that forbids B at (-9, 0) looking 180 degrees, 6 cm inside the edge, so that"),
     # no range given: it starts at the element, so 1 cm inside is enough
     (AT, None, ("direction B", "behind the rear edge (x -15), y -11.5 .. +11.5 cm"),
      "mount one that forbids B at (-14, 0) looking 180 degrees, 1 cm inside the edge, so that"),
