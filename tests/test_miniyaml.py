@@ -48,6 +48,8 @@ def test_a_document_of_300_lines():
 def test_a_key_with_nothing_after_it_is_null_unless_a_block_follows():
     text = "a:\nb: 1\nc:\n  d: 2\ne:\n- 3\nf:\n"
     assert loads(text) == yaml.safe_load(text) == {"a": None, "b": 1, "c": {"d": 2}, "e": [3], "f": None}
+    text = "a:\n  b:\nc: 1\n"              # an empty key, then a line less indented
+    assert loads(text) == yaml.safe_load(text) == {"a": {"b": None}, "c": 1}
 
 
 def test_a_list_left_of_its_key_is_not_that_keys():
