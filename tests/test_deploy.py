@@ -483,20 +483,25 @@ def test_the_dry_run_plan_names_exactly_the_files_added_removed_and_changed():
     assert plan("quadruped", manifest, {"version": vid, "files": {}}) == [f"{vid} is already current: nothing to do"]
 
 
-@pytest.mark.parametrize("how, code", [("kill -9 $$", -9), ("exit 255", 255)])
-def test_an_ssh_that_fails_or_dies_by_a_signal_fails_the_deploy_at_once(package, tmp_path, how, code):
-    """ssh's own failure (255) and ssh killed by a signal (a negative code) are failures, and
-    nothing is copied after them."""
+def pfc_with_fake_tools(tmp_path, args, **scripts):
+    """`pfc ARGS` with fake commands first on PATH (ssh=..., scp=...: each a shell script's body);
+    every call is logged, by name, in tmp_path/calls."""
     from conftest import pfc_command
 
     fake = tmp_path / "bin"
     fake.mkdir()
-    for tool in ("ssh", "scp"):
-        (fake / tool).write_text(f"#!/bin/sh\necho {tool} >> {tmp_path / 'calls'}\n{how}\n")
+    for tool, body in scripts.items():
+        (fake / tool).write_text(f"#!/bin/sh\necho {tool} >> {tmp_path / 'calls'}\n{body}\n")
         (fake / tool).chmod(0o755)
     env = dict(os.environ, PATH=f"{fake}{os.pathsep}{os.environ['PATH']}")
-    r = subprocess.run(pfc_command() + ["deploy", str(package), "--to", "robot@127.0.0.1:/srv/pfc"], env=env,
-                       capture_output=True, text=True, timeout=60)
+    return subprocess.run(pfc_command() + args, env=env, capture_output=True, text=True, timeout=60)
+
+
+@pytest.mark.parametrize("how, code", [("kill -9 $$", -9), ("exit 255", 255)])
+def test_an_ssh_that_fails_or_dies_by_a_signal_fails_the_deploy_at_once(package, tmp_path, how, code):
+    """ssh's own failure (255) and ssh killed by a signal (a negative code) are failures, and
+    nothing is copied after them."""
+    r = pfc_with_fake_tools(tmp_path, ["deploy", str(package), "--to", "robot@127.0.0.1:/srv/pfc"], ssh=how, scp=how)
     assert r.returncode == 1 and f"ssh robot@127.0.0.1 failed ({code})" in r.stderr, r.stderr
     assert (tmp_path / "calls").read_text().split() == ["ssh", "ssh"]     # the probe, then the failed mkdir
 
@@ -512,16 +517,7 @@ SSH_CANNOT_CLEAN_UP = 'for a; do last=$a; done\ncase "$last" in "rm -rf "*) echo
 def test_a_copy_that_fails_or_dies_by_a_signal_fails_the_deploy_and_is_cleaned_up(package, tmp_path, how, ssh):
     """scp killed by a signal (a negative code) is a failed copy too: the half copy is removed
     and nothing goes live. The copy's failure is what is said, even when the removal fails too."""
-    from conftest import pfc_command
-
-    fake = tmp_path / "bin"
-    fake.mkdir()
-    for tool, does in (("ssh", ssh), ("scp", how)):
-        (fake / tool).write_text(f"#!/bin/sh\necho {tool} >> {tmp_path / 'calls'}\n{does}\n")
-        (fake / tool).chmod(0o755)
-    env = dict(os.environ, PATH=f"{fake}{os.pathsep}{os.environ['PATH']}")
-    r = subprocess.run(pfc_command() + ["deploy", str(package), "--to", "robot@127.0.0.1:/srv/pfc"], env=env,
-                       capture_output=True, text=True, timeout=60)
+    r = pfc_with_fake_tools(tmp_path, ["deploy", str(package), "--to", "robot@127.0.0.1:/srv/pfc"], ssh=ssh, scp=how)
     assert r.returncode == 1 and "copying to robot@127.0.0.1 failed" in r.stderr, r.stderr
     assert "the live version is unchanged" in r.stderr
     # the probe, mkdir, the copy, then the half copy removed: no hash check, no swap
@@ -554,30 +550,14 @@ def test_a_long_hostile_target_is_quoted_cut_at_60_characters(target, said):
                                           ("--rollback", "no previous version to roll back to")])
 def test_listing_or_rolling_back_over_an_ssh_that_fails_or_dies_fails(tmp_path, action, said, how):
     """Not an empty list, and not a rollback: an ssh that died said nothing about the robot."""
-    from conftest import pfc_command
-
-    fake = tmp_path / "bin"
-    fake.mkdir()
-    (fake / "ssh").write_text(f"#!/bin/sh\n{how}\n")
-    (fake / "ssh").chmod(0o755)
-    env = dict(os.environ, PATH=f"{fake}{os.pathsep}{os.environ['PATH']}")
-    r = subprocess.run(pfc_command() + ["deploy", "--to", "robot@127.0.0.1:/srv/pfc", action], env=env,
-                       capture_output=True, text=True, timeout=60)
+    r = pfc_with_fake_tools(tmp_path, ["deploy", "--to", "robot@127.0.0.1:/srv/pfc", action], ssh=how)
     assert r.returncode == 1 and f"robot@127.0.0.1:/srv/pfc: {said}" in r.stderr and not r.stdout, r
 
 
 def test_an_ssh_failure_says_what_the_remote_side_printed(package, tmp_path):
     """ssh's message is on stderr; a remote command may say why on stdout only."""
-    from conftest import pfc_command
-
-    fake = tmp_path / "bin"
-    fake.mkdir()
-    (fake / "ssh").write_text('#!/bin/sh\nfor a; do last=$a; done\n'
-                              'case "$last" in mkdir*) echo "disk full"; exit 3;; esac\n')
-    (fake / "ssh").chmod(0o755)
-    env = dict(os.environ, PATH=f"{fake}{os.pathsep}{os.environ['PATH']}")
-    r = subprocess.run(pfc_command() + ["deploy", str(package), "--to", "robot@127.0.0.1:/srv/pfc"], env=env,
-                       capture_output=True, text=True, timeout=60)
+    r = pfc_with_fake_tools(tmp_path, ["deploy", str(package), "--to", "robot@127.0.0.1:/srv/pfc"],
+                            ssh='for a; do last=$a; done\ncase "$last" in mkdir*) echo "disk full"; exit 3;; esac')
     assert r.returncode == 1 and "ssh robot@127.0.0.1 failed (3): disk full" in r.stderr, r.stderr
 
 
@@ -585,16 +565,9 @@ def test_an_ssh_failure_says_what_the_remote_side_printed(package, tmp_path):
 def test_a_live_manifest_that_cannot_be_read_plans_every_file_as_added(package, tmp_path, live):
     """Over ssh the live version's manifest is read by `cat`: broken, or without its files, the
     plan still replaces the version and lists every file."""
-    from conftest import pfc_command
-
     from pfc.runtime.drivers import version_id
-    fake = tmp_path / "bin"
-    fake.mkdir()
-    (fake / "ssh").write_text(f"#!/bin/sh\necho versions/quadruped-000000000000\necho '{live}'\n")
-    (fake / "ssh").chmod(0o755)
-    env = dict(os.environ, PATH=f"{fake}{os.pathsep}{os.environ['PATH']}")
-    r = subprocess.run(pfc_command() + ["deploy", str(package), "--to", "robot@127.0.0.1:/srv/pfc", "--dry-run"],
-                       env=env, capture_output=True, text=True, timeout=60)
+    r = pfc_with_fake_tools(tmp_path, ["deploy", str(package), "--to", "robot@127.0.0.1:/srv/pfc", "--dry-run"],
+                            ssh=f"echo versions/quadruped-000000000000\necho '{live}'")
     manifest = json.loads((package / "manifest.json").read_text())
     assert r.returncode == 0, r.stderr
     vid = version_id("quadruped", manifest)
