@@ -1,6 +1,7 @@
 """The robot's YAML subset reader reads pfc's profiles, missions and worlds as PyYAML does."""
 
 import math
+import re
 
 import pytest
 import yaml
@@ -52,19 +53,14 @@ def test_a_key_with_nothing_after_it_is_null_unless_a_block_follows():
     assert loads(text) == yaml.safe_load(text) == {"a": {"b": None}, "c": 1}
 
 
-def test_a_list_left_of_its_key_is_not_that_keys():
-    text = "a:\n  b:\n- 1\n"
+@pytest.mark.parametrize("text, said", [
+    ("a:\n  b:\n- 1\n", "line 3: expected `key: value`"),          # a list left of its key is not that key's
+    ("a: 1\n# note\n  b: 2\n", "line 3: unexpected indentation"),   # indented where nothing opened a block
+])
+def test_a_line_out_of_its_block_is_refused_naming_it(text, said):
     with pytest.raises(yaml.YAMLError):
         yaml.safe_load(text)
-    with pytest.raises(YamlSubsetError, match="^line 3: expected `key: value`$"):
-        loads(text)
-
-
-def test_a_line_indented_where_nothing_opened_a_block_is_refused_naming_it():
-    text = "a: 1\n# note\n  b: 2\n"
-    with pytest.raises(yaml.YAMLError):
-        yaml.safe_load(text)
-    with pytest.raises(YamlSubsetError, match="^line 3: unexpected indentation$"):
+    with pytest.raises(YamlSubsetError, match=f"^{re.escape(said)}$"):
         loads(text)
 
 
