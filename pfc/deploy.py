@@ -106,6 +106,15 @@ def plan(package: str, manifest: dict, current: dict | None) -> list[str]:
     return lines
 
 
+def _live(version: str, load) -> dict:
+    """The live version and its files' hashes, as `plan` compares them; no files when its
+    manifest (`load()`) cannot be read, is not JSON, not a mapping, or lists no files."""
+    try:
+        return {"version": version, "files": dict(load()["files"])}
+    except (OSError, ValueError, KeyError, TypeError):
+        return {"version": version, "files": {}}
+
+
 # ---------------------------------------------------------------- a local folder
 
 def _local_current(root: str) -> dict | None:
@@ -114,11 +123,7 @@ def _local_current(root: str) -> dict | None:
         return None
     version = os.path.basename(os.readlink(link))
     package = version.rsplit("-", 1)[0]
-    try:
-        live = read_manifest(os.path.join(root, "versions", version, package))
-        return {"version": version, "files": dict(live["files"])}
-    except (OSError, ValueError, KeyError, TypeError):
-        return {"version": version, "files": {}}
+    return _live(version, lambda: read_manifest(os.path.join(root, "versions", version, package)))
 
 
 def _link(root: str, name: str, target: str) -> None:
@@ -254,10 +259,7 @@ def deploy_ssh(folder: str, host: str, root: str, options=(), dry_run: bool = Fa
     current = None
     if probe.stdout.strip():
         first, _, rest = probe.stdout.partition("\n")
-        try:
-            current = {"version": os.path.basename(first.strip()), "files": dict(json.loads(rest)["files"])}
-        except (ValueError, KeyError, TypeError):        # not JSON, not a mapping, or no files in it
-            current = {"version": os.path.basename(first.strip()), "files": {}}
+        current = _live(os.path.basename(first.strip()), lambda: json.loads(rest))
     steps = plan(package, manifest, current)
     if dry_run:
         return steps
